@@ -1,0 +1,241 @@
+"""Fixed-point formats: value = code / scale, code an integer in [lo, hi].
+
+Rounding (a field, applied to the exact real ``v = x * scale``):
+
+- ``"nearest-even"`` (default): nearest integer, ties to the even code.
+- ``"nearest-up"``: ``floor(v + 0.5)``, ties toward +inf. This is the D3D10 UNORM rule
+  "c·(2^n−1) + 0.5, then truncate" (D3D10 data conversion rules; for c >= 0 truncation is floor).
+- ``"truncate"``: toward zero.
+
+Then the code saturates to ``[lo, hi]``. NaN becomes code 0 (Hardware: NV_fragment_program
+§3.11.4.x, "NaN ... converted to zero" for fx12), ±inf saturate to ``hi``/``lo``, and −0 becomes
++0 (a fixed-point code has no sign of zero).
+
+The rounding is exact: ``x * scale`` is formed as an exact pair (Dekker's product, no FMA needed),
+so a float64 input is rounded once. Results are the nearest float of ``code / scale`` in the
+input's dtype (float32 results are a float32 division, not a rounded float64).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import FormatError
+from .base import (KIND_FIXED, NEAREST_EVEN, NEAREST_UP, ROUNDING_CODES, ROW_HI, ROW_KIND, ROW_LEN, ROW_LO,
+                   ROW_ROUNDING, ROW_SCALE, TRUNCATE, Format, as_code_array, as_real_array)
+
+# Veltkamp's splitting constant for float64, 2**27 + 1.
+_SPLIT = 134217729.0
+# Inputs beyond this magnitude saturate anyway (every code fits in 2**26); inputs below the
+# small bound round to code 0 under every rounding (x * scale < 2**-36).
+_BIG = 2.0**60
+_TINY = 2.0**-60
+_MAX_SCALE = 2**26
+
+
+@dataclass(frozen=True)
+class FixedFormat(Format):
+    """A fixed-point format: value = code / scale, code an integer saturated to [lo, hi].
+
+    Parameters
+    ----------
+    name : str
+        Registry name, e.g. ``"UNORM8"``.
+    bits : int
+        Storage width. Signed formats store two's-complement codes in [-2**(bits-1), 2**(bits-1)-1].
+    scale : int
+        Code of the value 1.0 (255 for UNORM8, 1024 for FX12). A positive integer below 2**26.
+    lo, hi : int
+        The codes ``quantize`` saturates to. ``decode`` accepts every storable code and reads codes
+        below ``lo`` as ``lo`` (D3D10 SNORM: codes -128 and -127 both mean -1.0).
+    rounding : {"nearest-even", "nearest-up", "truncate"}
+        See the module docstring.
+    notes : str
+        Evidence for the choices (sources, `Unverified:` remarks). Not part of equality.
+
+    Examples
+    --------
+    >>> from retrogpu.formats import UNORM8
+    >>> UNORM8.quantize(0.5) == 128 / 255
+    True
+    >>> int(UNORM8.encode(0.5))
+    128
+    """
+
+    bits: int = 8
+    scale: int = 255
+    lo: int = 0
+    hi: int = 255
+    rounding: str = NEAREST_EVEN
+    notes: str = field(default="", compare=False)
+
+    def __post_init__(self):
+        for attr in ("bits", "scale", "lo", "hi"):
+            if not isinstance(getattr(self, attr), (int, np.integer)) or isinstance(getattr(self, attr), bool):
+                raise FormatError(f"{self.name}: {attr} must be an integer, got {getattr(self, attr)!r}")
+        if not 1 <= self.bits <= 26:
+            raise FormatError(f"{self.name}: bits must be in 1..26, got {self.bits}")
+        if not 1 <= self.scale < _MAX_SCALE:
+            raise FormatError(f"{self.name}: scale must be a positive integer below 2**26, got {self.scale}")
+        if self.rounding not in ROUNDING_CODES:
+            raise FormatError(f"{self.name}: rounding must be one of {sorted(ROUNDING_CODES)}, got {self.rounding!r}")
+        cmin, cmax = self.code_range
+        if not (cmin <= self.lo <= 0 <= self.hi <= cmax) or self.lo == self.hi:
+            raise FormatError(
+                f"{self.name}: need {cmin} <= lo <= 0 <= hi <= {cmax} (lo < hi) for {self.bits} bits, "
+                f"got lo={self.lo}, hi={self.hi}")
+
+    @classmethod
+    def twos_complement(cls, name: str, int_bits: int, frac_bits: int, rounding: str = NEAREST_EVEN,
+                        notes: str = "") -> "FixedFormat":
+        """A signed two's-complement format with ``int_bits`` integer and ``frac_bits`` fraction bits
+        (plus the sign bit): range [-2**int_bits, 2**int_bits - 2**-frac_bits]."""
+        bits = 1 + int_bits + frac_bits
+        return cls(name, bits=bits, scale=2**frac_bits, lo=-(2 ** (bits - 1)), hi=2 ** (bits - 1) - 1,
+                   rounding=rounding, notes=notes)
+
+    # --- properties -------------------------------------------------------------------------
+
+    @property
+    def signed(self) -> bool:
+        """True when negative values exist."""
+        return self.lo < 0
+
+    @property
+    def code_range(self) -> tuple[int, int]:
+        """The storable codes (two's complement for signed formats)."""
+        if self.lo < 0:
+            return -(2 ** (self.bits - 1)), 2 ** (self.bits - 1) - 1
+        return 0, 2**self.bits - 1
+
+    @property
+    def symmetric(self) -> bool:
+        """True when quantize(-x) == -quantize(x) for all x (lo == -hi and a symmetric rounding)."""
+        return self.lo == -self.hi and self.rounding != NEAREST_UP
+
+    @property
+    def max_value(self) -> float:
+        """Largest representable value, hi / scale."""
+        return self.hi / self.scale
+
+    @property
+    def min_value(self) -> float:
+        """Most negative representable value, lo / scale (0 for unsigned formats)."""
+        return self.lo / self.scale
+
+    @property
+    def min_normal(self) -> float:
+        """The step 1/scale (fixed point has no normal/subnormal split)."""
+        return 1.0 / self.scale
+
+    @property
+    def min_subnormal(self) -> float:
+        """The smallest positive value, 1/scale."""
+        return 1.0 / self.scale
+
+    @property
+    def epsilon(self) -> float:
+        """Relative step at 1.0: 1/scale."""
+        return 1.0 / self.scale
+
+    @property
+    def step(self) -> float:
+        """The constant spacing of representable values, 1/scale."""
+        return 1.0 / self.scale
+
+    # --- conversions ------------------------------------------------------------------------
+
+    def _codes(self, x: np.ndarray) -> np.ndarray:
+        """Exact rounding of float32/float64 ``x`` to codes, as a float64 array of integers."""
+        x64 = x.astype(np.float64, copy=False)
+        with np.errstate(invalid="ignore", over="ignore"):
+            nan = np.isnan(x64)
+            a = np.where(nan, 0.0, np.abs(x64))
+            a = np.minimum(a, _BIG)
+            a = np.where(a < _TINY, 0.0, a)
+            s = float(self.scale)
+            # Dekker: p + e == a * s exactly (s has at most 26 significant bits).
+            p = a * s
+            t = _SPLIT * a
+            ah = t - (t - a)
+            al = a - ah
+            e = (ah * s - p) + al * s
+            n0 = np.floor(p)
+            r = p - n0  # exact
+            neg = np.signbit(x64) & ~nan
+            if self.rounding == TRUNCATE:
+                n = n0 - ((r == 0.0) & (e < 0.0))
+            else:
+                d = (r - 0.5) + e  # exact sign when r >= 0.25
+                half = r >= 0.25
+                up = half & (d > 0.0)
+                tie = half & (d == 0.0)
+                if self.rounding == NEAREST_EVEN:
+                    tie_up = np.fmod(n0, 2.0) == 1.0
+                else:  # NEAREST_UP: ties toward +inf, i.e. magnitude down for negatives
+                    tie_up = ~neg
+                n = n0 + (up | (tie & tie_up))
+            code = np.where(neg, -n, n)
+            code = np.clip(code, self.lo, self.hi)
+            return code + 0.0  # -0 -> +0
+
+    def _values(self, codes: np.ndarray, dtype) -> np.ndarray:
+        if dtype == np.float32:
+            return codes.astype(np.float32) / np.float32(self.scale)
+        return codes.astype(np.float64) / float(self.scale)
+
+    def quantize(self, x):
+        """Round ``x`` to the nearest representable value (per ``rounding``), saturating.
+
+        Parameters
+        ----------
+        x : array_like or scalar
+            float32/float64 arrays keep their dtype; other reals are read as float64.
+
+        Returns
+        -------
+        The representable values ``code / scale`` as the nearest float of the input's dtype.
+        NaN gives 0, ±inf give max_value/min_value, −0 gives +0.
+        """
+        arr, restore = as_real_array(x)
+        return restore(self._values(self._codes(arr), arr.dtype))
+
+    def encode(self, x):
+        """The integer codes of ``x`` (int32; signed formats give the signed integer whose
+        ``bits``-wide two's complement is the stored pattern)."""
+        arr, restore = as_real_array(x)
+        codes = self._codes(arr).astype(np.int32)
+        return codes[()] if codes.ndim == 0 else codes
+
+    def decode(self, codes):
+        """Codes to float64 values ``max(code, lo) / scale``.
+
+        Raises
+        ------
+        FormatError
+            If a code is outside the storable range of ``bits``.
+        """
+        c = as_code_array(codes)
+        cmin, cmax = self.code_range
+        if c.size and (c.min() < cmin or c.max() > cmax):
+            raise FormatError(f"{self.name}: codes must be in [{cmin}, {cmax}], got [{c.min()}, {c.max()}]")
+        v = np.clip(c, self.lo, self.hi).astype(np.float64) / float(self.scale)
+        return v[()] if v.ndim == 0 else v
+
+    def ulp(self, x):
+        """Spacing of representable values at ``x``: 1/scale everywhere (NaN for NaN input)."""
+        arr, restore = as_real_array(x)
+        out = np.where(np.isnan(arr), np.nan, 1.0 / self.scale).astype(np.float64)
+        return restore(out)
+
+    def kernel_row(self) -> np.ndarray:
+        """The format as data for `retrogpu.formats.kernels` (a fresh float64 array)."""
+        row = np.zeros(ROW_LEN, dtype=np.float64)
+        row[ROW_KIND] = KIND_FIXED
+        row[ROW_ROUNDING] = ROUNDING_CODES[self.rounding]
+        row[ROW_SCALE] = self.scale
+        row[ROW_LO] = self.lo
+        row[ROW_HI] = self.hi
+        return row
