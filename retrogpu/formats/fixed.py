@@ -149,8 +149,8 @@ class FixedFormat(Format):
 
     def _codes(self, x: np.ndarray) -> np.ndarray:
         """Exact rounding of float32/float64 ``x`` to codes, as a float64 array of integers."""
-        x64 = x.astype(np.float64, copy=False)
         with np.errstate(invalid="ignore", over="ignore"):
+            x64 = x.astype(np.float64, copy=False)
             nan = np.isnan(x64)
             a = np.where(nan, 0.0, np.abs(x64))
             a = np.minimum(a, _BIG)

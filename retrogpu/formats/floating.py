@@ -31,12 +31,6 @@ from .base import (KIND_FLOAT, NEAREST_EVEN, OVERFLOW_CODES, ROUNDING_CODES, ROW
 _FAST_MIN_SIZE = 4096
 
 
-def _fast_ok() -> bool:
-    """True once the numba kernels module exists (it is optional while being built)."""
-    import importlib.util
-    return importlib.util.find_spec("retrogpu.formats.kernels") is not None
-
-
 @dataclass(frozen=True)
 class FloatFormat(Format):
     """A binary floating-point format.
@@ -205,7 +199,7 @@ class FloatFormat(Format):
         Representable values in the input's dtype. See the module docstring for NaN, inf and −0.
         """
         arr, restore = as_real_array(x)
-        if arr.dtype == np.float32 and arr.size >= _FAST_MIN_SIZE and self._is_ieee_half() and _fast_ok():
+        if arr.dtype == np.float32 and arr.size >= _FAST_MIN_SIZE and self._is_ieee_half():
             from . import kernels
 
             flat = np.ascontiguousarray(arr).reshape(-1)
@@ -228,7 +222,8 @@ class FloatFormat(Format):
     def encode(self, x):
         """Bit patterns (sign, exponent, mantissa) of the quantized ``x``, as uint16/uint32."""
         arr, _ = as_real_array(x)
-        q = self._round_finite(arr.astype(np.float64))
+        with np.errstate(invalid="ignore"):
+            q = self._round_finite(arr.astype(np.float64))
         m = self.man_bits
         with np.errstate(invalid="ignore"):
             a = np.abs(q)

@@ -1,0 +1,330 @@
+"""numba kernels that round exactly like `Format.quantize`, with the format passed as data.
+
+One generic kernel serves every format: ``fmt.kernel_row()`` is a float64 vector of length
+``ROW_LEN`` (layout in `retrogpu.formats.base`), so executors never trigger a compile per format.
+All kernels are ``cache=True`` and use no fastmath.
+
+- ``quantize_scalar(x, row) -> float64``: one float64 value; callable from other njit code.
+- ``quantize_inplace(buf, row)``: a contiguous 1-D float64 or float32 tile, in place. It dispatches
+  on the format kind once, then runs a tight loop. float32 tiles keep NaN payloads bit-exact and
+  fixed-point results are float32 divisions (never a rounded float64).
+- ``q16(x) -> float32``: IEEE binary16 rounding of one float32 (integer bit operations, the same
+  bits as numpy's ``astype(float16).astype(float32)``, NaN payloads included).
+- ``q16_array(x, out)``: ``q16`` over 1-D float32 arrays, in parallel.
+
+``quantize_scalar(x, fmt.kernel_row())`` equals ``fmt.quantize(np.float64(x))`` bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.extending import intrinsic, overload
+
+from .base import (KIND_FIXED, ROW_DENORMALS, ROW_EMAX, ROW_EMIN, ROW_HI, ROW_KIND, ROW_LEN, ROW_LO,
+                   ROW_MAN_BITS, ROW_MAX_VALUE, ROW_MIN_NORMAL, ROW_OVERFLOW, ROW_ROUNDING, ROW_SCALE)
+
+__all__ = ["ROW_LEN", "quantize_scalar", "quantize_inplace", "q16", "q16_array"]
+
+# Exact-product constants (see `retrogpu.formats.fixed`).
+_SPLIT = 134217729.0  # 2**27 + 1, Veltkamp's split for float64
+_BIG = 2.0**60
+_TINY = 2.0**-60
+
+# float64 / float32 bit fields.
+_F64_ABS = 0x7FFFFFFFFFFFFFFF
+_F64_EXP_ALL = 0x7FF0000000000000
+_F64_MAN = 0x000FFFFFFFFFFFFF
+_F64_SIGN = -0x8000000000000000  # the sign bit as int64
+_F32_ABS = 0x7FFFFFFF
+_F32_EXP_ALL = 0x7F800000
+_F32_MAN = 0x007FFFFF
+# binary16 thresholds as float32 bit patterns.
+_H_OVERFLOW = 0x477FF000  # 65520: rounds to inf
+_H_MIN_NORMAL = 0x38800000  # 2**-14
+_H_DROP = 13  # float32 mantissa bits dropped by binary16
+_HALF32 = np.float32(0.5)  # adding it rounds x < 2**-14 to a multiple of 2**-24
+
+
+# --- bit casts ------------------------------------------------------------------------------
+
+@intrinsic
+def _f64_bits(typingctx, x):
+    if x != types.float64:
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _bits_f64(typingctx, u):
+    if u != types.int64:
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return types.float64(types.int64), codegen
+
+
+@intrinsic
+def _f32_bits(typingctx, x):
+    if x != types.float32:
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.IntType(32))
+
+    return types.int32(types.float32), codegen
+
+
+@intrinsic
+def _bits_f32(typingctx, u):
+    if u != types.int32:
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.FloatType())
+
+    return types.float32(types.int32), codegen
+
+
+# --- NaN payloads -----------------------------------------------------------------------------
+
+@njit(cache=True)
+def _nan64(v, man):
+    """A float64 NaN with its payload cut to the top ``man`` bits (lowest kept bit set if empty)."""
+    u = _f64_bits(v)
+    shift = 52 - man
+    kept = u & ~((np.int64(1) << shift) - 1)
+    if (kept & _F64_MAN) == 0:
+        kept |= np.int64(1) << shift
+    return _bits_f64(kept)
+
+
+@njit(cache=True)
+def _nan32(v, man):
+    """The float32 version of `_nan64`."""
+    u = np.int64(_f32_bits(v)) & 0xFFFFFFFF
+    shift = 23 - man
+    kept = u & ~((np.int64(1) << shift) - 1)
+    if (kept & _F32_MAN) == 0:
+        kept |= np.int64(1) << shift
+    if kept >= 0x80000000:
+        kept -= 0x100000000
+    return _bits_f32(np.int32(kept))
+
+
+def _nan_payload(v, man):  # pragma: no cover - replaced by the overload in njit code
+    raise NotImplementedError
+
+
+@overload(_nan_payload)
+def _nan_payload_impl(v, man):
+    if v == types.float32:
+        return lambda v, man: _nan32(v, man)
+    return lambda v, man: _nan64(v, man)
+
+
+# --- the rounding of one value --------------------------------------------------------------
+
+@njit(cache=True)
+def _fixed_code(x, scale, lo, hi, mode):
+    """Exact rounding of float64 ``x * scale`` to an integer code (a float64), saturated to
+    [lo, hi]; mode 0 nearest-even, 1 nearest-up (ties toward +inf), 2 truncate; NaN -> 0."""
+    if x != x:
+        return 0.0
+    a = abs(x)
+    if a > _BIG:
+        a = _BIG
+    if a < _TINY:
+        a = 0.0
+    p = a * scale
+    t = _SPLIT * a
+    ah = t - (t - a)
+    al = a - ah
+    e = (ah * scale - p) + al * scale  # p + e == a * scale exactly
+    n0 = np.floor(p)
+    r = p - n0
+    neg = x < 0.0
+    if mode == 2:
+        n = n0
+        if r == 0.0 and e < 0.0:
+            n = n0 - 1.0
+    else:
+        n = n0
+        if r >= 0.25:
+            d = (r - 0.5) + e
+            if d > 0.0:
+                n = n0 + 1.0
+            elif d == 0.0:
+                if mode == 0:
+                    if (np.int64(n0) & 1) == 1:
+                        n = n0 + 1.0
+                elif not neg:
+                    n = n0 + 1.0
+    if neg:
+        n = -n
+    if n < lo:
+        n = lo
+    if n > hi:
+        n = hi
+    return n + 0.0
+
+
+@njit(cache=True)
+def _float_round(x, man, emin, emax, mode, denorm, saturate, maxv, minnorm):
+    """Round a finite, non-NaN float64 to the float format (sign and -0 kept)."""
+    u = _f64_bits(x)
+    ab = u & _F64_ABS
+    if ab == 0:
+        return x
+    if ab == _F64_EXP_ALL:
+        return x
+    a = abs(x)
+    exp = ((ab >> 52) & 0x7FF) - 1023
+    if exp < emin and denorm:
+        # Subnormal result: a multiple of 2**(emin - man), an exact scaling.
+        qe = emin - man
+        inv_q = _bits_f64(np.int64(1023 - qe) << 52)
+        q = _bits_f64(np.int64(1023 + qe) << 52)
+        t = a * inv_q
+        n = np.floor(t)
+        if mode == 0:
+            r = t - n
+            if r > 0.5 or (r == 0.5 and (np.int64(n) & 1) == 1):
+                n += 1.0
+        res = n * q
+    elif exp == -1023:
+        res = 0.0  # float64 subnormal, far below any flushed format's min_normal
+    else:
+        shift = 52 - man
+        b = ab
+        if mode == 0:
+            b = b + ((np.int64(1) << (shift - 1)) - 1) + ((b >> shift) & 1)
+        b = b & ~((np.int64(1) << shift) - 1)
+        res = _bits_f64(b)
+        if not denorm and res < minnorm:
+            res = 0.0
+    if res > maxv:
+        res = maxv if saturate else np.inf
+    return math.copysign(res, x)
+
+
+@njit(cache=True)
+def quantize_scalar(x, row):
+    """Round one value to the format described by ``row`` (``fmt.kernel_row()``), as float64.
+
+    Parameters
+    ----------
+    x : float64
+    row : float64[:]
+        A kernel row of length ``ROW_LEN``.
+
+    Returns
+    -------
+    float64
+        Bit-identical to ``fmt.quantize(np.float64(x))``.
+    """
+    v = np.float64(x)
+    if row[ROW_KIND] == KIND_FIXED:
+        code = _fixed_code(v, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]))
+        return code / row[ROW_SCALE]
+    man = np.int64(row[ROW_MAN_BITS])
+    if v != v:
+        return _nan64(v, man)
+    return _float_round(v, man, np.int64(row[ROW_EMIN]), np.int64(row[ROW_EMAX]), np.int64(row[ROW_ROUNDING]),
+                        row[ROW_DENORMALS] != 0.0, row[ROW_OVERFLOW] != 0.0, row[ROW_MAX_VALUE],
+                        row[ROW_MIN_NORMAL])
+
+
+# --- loops ------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def _loop_fixed(buf, scale, lo, hi, mode):
+    box = np.empty(1, dtype=buf.dtype)
+    box[0] = scale
+    s = box[0]  # the scale in the buffer's dtype: float32 tiles divide in float32
+    for i in range(buf.shape[0]):
+        buf[i] = _fixed_code(np.float64(buf[i]), scale, lo, hi, mode)
+        buf[i] = buf[i] / s
+
+
+@njit(cache=True)
+def _loop_float(buf, man, emin, emax, mode, denorm, saturate, maxv, minnorm):
+    for i in range(buf.shape[0]):
+        v = buf[i]
+        if v != v:
+            buf[i] = _nan_payload(v, man)
+        else:
+            buf[i] = _float_round(np.float64(v), man, emin, emax, mode, denorm, saturate, maxv, minnorm)
+
+
+@njit(cache=True)
+def _loop_q16(buf):
+    for i in range(buf.shape[0]):
+        buf[i] = q16(np.float32(buf[i]))
+
+
+@njit(cache=True)
+def quantize_inplace(buf, row):
+    """Round every element of a 1-D float64 or float32 tile to ``row``'s format, in place.
+
+    Parameters
+    ----------
+    buf : float64[:] or float32[:]
+    row : float64[:]
+        ``fmt.kernel_row()``.
+    """
+    if row[ROW_KIND] == KIND_FIXED:
+        _loop_fixed(buf, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]))
+        return
+    man = np.int64(row[ROW_MAN_BITS])
+    emin = np.int64(row[ROW_EMIN])
+    emax = np.int64(row[ROW_EMAX])
+    mode = np.int64(row[ROW_ROUNDING])
+    denorm = row[ROW_DENORMALS] != 0.0
+    saturate = row[ROW_OVERFLOW] != 0.0
+    if buf.itemsize == 4 and man == 10 and emin == -14 and emax == 15 and mode == 0 and denorm and not saturate:
+        _loop_q16(buf)  # IEEE binary16 on float32: the integer fast path
+        return
+    _loop_float(buf, man, emin, emax, mode, denorm, saturate, row[ROW_MAX_VALUE], row[ROW_MIN_NORMAL])
+
+
+# --- FP16 fast path ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def q16(x):
+    """IEEE binary16 rounding of a float32 (nearest-even, subnormals kept, overflow to inf),
+    returned as float32; NaN payloads as numpy's cast (top 10 bits kept, empty -> 1)."""
+    u = np.int64(_f32_bits(np.float32(x))) & 0xFFFFFFFF
+    a = u & _F32_ABS
+    sign = u & 0x80000000
+    if a > _F32_EXP_ALL:  # NaN
+        r = a & ~((np.int64(1) << _H_DROP) - 1)
+        if r == _F32_EXP_ALL:
+            r |= np.int64(1) << _H_DROP
+    elif a >= _H_OVERFLOW:
+        r = np.int64(_F32_EXP_ALL)
+    elif a >= _H_MIN_NORMAL:
+        r = (a + ((np.int64(1) << (_H_DROP - 1)) - 1) + ((a >> _H_DROP) & 1)) & ~((np.int64(1) << _H_DROP) - 1)
+    else:
+        f = _bits_f32(np.int32(a))
+        r = np.int64(_f32_bits((f + _HALF32) - _HALF32))
+    r |= sign
+    if r >= 0x80000000:
+        r -= 0x100000000
+    return _bits_f32(np.int32(r))
+
+
+@njit(cache=True, parallel=True)
+def q16_array(x, out):
+    """``out[i] = q16(x[i])`` for 1-D float32 arrays (``out`` may be ``x``), in parallel."""
+    for i in prange(x.shape[0]):
+        out[i] = q16(x[i])
