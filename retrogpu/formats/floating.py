@@ -286,8 +286,8 @@ class FloatFormat(Format):
         """Spacing of representable values at ``x``: 2**(exp - man_bits) with exp clamped to
         [emin, emax]; min_normal below min_normal when denormals are flushed; NaN for inf/NaN."""
         arr, restore = as_real_array(x)
-        a = np.abs(arr.astype(np.float64))
         with np.errstate(invalid="ignore"):
+            a = np.abs(arr.astype(np.float64))
             _, e = np.frexp(np.where(np.isfinite(a), a, 1.0))
             exp = np.clip(e.astype(np.int64) - 1, self.emin, self.emax)
             exp = np.where(a < self.min_normal, self.emin, exp)
