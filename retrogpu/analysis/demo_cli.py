@@ -1,0 +1,55 @@
+"""``retrogpu demo``: every technique of the talk on the built-in scene, with a summary table."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from . import registry, runner
+from .progress import Progress
+from .scene import load_scene, parse_size
+
+DEFAULT_SIZE = "256x128"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("-o", "--output", default="retrogpu-out", help="output folder (default ./retrogpu-out)")
+    p.add_argument("--scene", default=None, help=".exr/.hdr lat-long scene (default: the built-in CC0 map)")
+    p.add_argument("--size", default=DEFAULT_SIZE, help=f"output size WxH (default {DEFAULT_SIZE})")
+    p.add_argument("--precision", default=None,
+                   help="run every technique under this profile instead of its own")
+    p.add_argument("--only", action="append", default=None, metavar="NAME",
+                   help="run only this technique (repeatable)")
+
+
+def run(args) -> int:
+    size = parse_size(args.size)
+    scene = load_scene(args.scene)
+    names = args.only or registry.names()
+    modules = [registry.load(n) for n in names]
+    progress = Progress(len(modules))
+    rows = []
+    t0 = time.perf_counter()
+    failures = 0
+    for m in modules:
+        progress.start(m.NAME)
+        try:
+            result, _ideal, new_rows = runner.run_one(m, scene, precision=args.precision, size=size,
+                                                 progress=progress.step)
+        except Exception as exc:  # one technique failing must not hide the others' results
+            from ..errors import Error
+            if not isinstance(exc, Error):
+                raise
+            progress.done(f"FAILED: {exc}")
+            failures += 1
+            continue
+        runner.write_outputs(result, args.output)
+        rows.extend(new_rows)
+        progress.done(f"{len(result.display)} exposures, {result.passes} passes")
+    total = time.perf_counter() - t0
+    print(runner.format_table(rows))
+    csv_path = runner.write_csv(rows, Path(args.output) / "summary.csv")
+    print(f"\n{len(rows)} techniques in {total:.1f} s; images and {csv_path} written to {args.output}/"
+          + (f"; {failures} failed" if failures else ""))
+    return 1 if failures else 0
