@@ -1,0 +1,300 @@
+"""The reference executor: numpy over whole images, each op a short expression.
+
+This is the oracle the numba executor (`retrogpu.exec.fast`) is tested against bit for bit. It
+runs a program whose formats were stamped by `retrogpu.ir.assign.assign_formats`:
+
+- a bundle reads all its sources, then writes all its destinations;
+- a source is the register's channels in swizzle order, then its modifiers in tuple order
+  (exact in float64);
+- a result goes through ``+ bias``, ``* 2**shift``, ``_sat``, then **one** rounding into the
+  destination's format (``exact=True`` skips the rounding: the float64 shadow run), then the
+  masked store.
+
+Edge conventions shared with the fast executor (both compute in float64): ``unsigned(x)`` and
+``_sat`` send NaN to 0; ``min(a, b) = a if a < b else b``, ``max(a, b) = a if a > b else b``; a
+product with a zero operand is 0 when the instruction carries ``zmul`` (D3D9 hardware, see the
+profile); rcp/rsq/log of 0 give the instruction's ``at_zero``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..ir.ops import Op, SrcMod
+from ..ir.program import CHANNELS, File, Program, Reg
+from .common import RunInputs, RunResult, constant_table, quad_lod_coords, sampler_for, texture_for
+
+__all__ = ["run", "apply_mod", "dst_pipeline"]
+
+_IDX = {c: i for i, c in enumerate(CHANNELS)}
+
+
+def _sat(x):
+    return np.where(x > 0.0, np.where(x > 1.0, 1.0, x), 0.0)
+
+
+def apply_mod(mod: SrcMod, x: np.ndarray) -> np.ndarray:
+    """One source modifier (see `retrogpu.ir.ops.SrcMod` for the formulas)."""
+    if mod is SrcMod.NEG:
+        return -x
+    if mod is SrcMod.ABS:
+        return np.abs(x)
+    if mod is SrcMod.BIAS:
+        return x - 0.5
+    if mod is SrcMod.BX2:
+        return 2.0 * x - 1.0
+    if mod is SrcMod.COMP:
+        return 1.0 - x
+    if mod is SrcMod.X2:
+        return 2.0 * x
+    if mod is SrcMod.UNSIGNED:
+        return np.where(x > 0.0, x, 0.0)
+    if mod is SrcMod.SAT:
+        return _sat(x)
+    raise NotImplementedError(f"source modifier {mod}")  # pragma: no cover - enum is closed
+
+
+def _prod(a, b, zmul):
+    p = a * b
+    if zmul:
+        p = np.where(np.isnan(p) & ((a == 0.0) | (b == 0.0)), 0.0, p)
+    return p
+
+
+def dst_pipeline(r: np.ndarray, dst, exact: bool) -> np.ndarray:
+    """``+ bias``, ``* 2**shift``, ``_sat``, then the destination format's rounding."""
+    if dst.bias:
+        r = r + dst.bias
+    if dst.shift:
+        r = r * (2.0 ** dst.shift)
+    if dst.sat:
+        r = _sat(r)
+    if not exact:
+        r = np.asarray(dst.fmt.quantize(np.ascontiguousarray(r, dtype=np.float64)), dtype=np.float64)
+    return r
+
+
+class _Machine:
+    def __init__(self, program: Program, inputs: RunInputs, exact: bool):
+        self.p = program
+        self.inp = inputs
+        self.n = inputs.n
+        self.exact = exact
+        self.regs: dict[Reg, np.ndarray] = {}
+        self.consts = constant_table(program, inputs.constants)
+        self.alive = np.ones(self.n, dtype=bool)
+
+    def read_reg(self, reg: Reg) -> np.ndarray:
+        f = reg.file
+        if f in (File.INPUT, File.TEXCOORD):
+            return self.inp.attribute(reg)
+        if f is File.CONST:
+            v = self.consts[reg.index] if reg.index < len(self.consts) else np.zeros(4)
+            return np.broadcast_to(v, (self.n, 4))
+        if f is File.LITERAL:
+            return np.broadcast_to(np.asarray(self.p.literals[reg.index], dtype=np.float64), (self.n, 4))
+        if f is File.STATE:
+            return np.broadcast_to(np.asarray(self.inp.state[reg.index], dtype=np.float64), (self.n, 4))
+        r = self.regs.get(reg)
+        if r is None:
+            r = self.regs[reg] = np.zeros((self.n, 4))
+        return r
+
+    def fetch(self, src) -> np.ndarray:
+        v = self.read_reg(src.reg)[:, [_IDX[c] for c in src.swizzle]]
+        for m in src.mods:
+            v = apply_mod(m, v)
+        return np.array(v, dtype=np.float64)
+
+    # -- ops ----------------------------------------------------------------------------------
+    def compute(self, ins) -> np.ndarray | None:
+        op = ins.op
+        s = [self.fetch(x) for x in ins.srcs]
+        zm = bool(ins.attr("zmul", False))
+        n = self.n
+        if op is Op.MOV:
+            return s[0]
+        if op is Op.ADD:
+            return s[0] + s[1]
+        if op is Op.SUB:
+            return s[0] - s[1]
+        if op is Op.MUL:
+            return _prod(s[0], s[1], zm)
+        if op is Op.MAD:
+            return _prod(s[0], s[1], zm) + s[2]
+        if op is Op.LRP:
+            return _prod(s[0], s[1], zm) + _prod(1.0 - s[0], s[2], zm)
+        if op is Op.MIN:
+            return np.where(s[0] < s[1], s[0], s[1])
+        if op is Op.MAX:
+            return np.where(s[0] > s[1], s[0], s[1])
+        if op is Op.SLT:
+            return np.where(s[0] < s[1], 1.0, 0.0)
+        if op is Op.SGE:
+            return np.where(s[0] >= s[1], 1.0, 0.0)
+        if op is Op.CMP:
+            return np.where(s[0] >= 0.0, s[1], s[2])
+        if op is Op.CND:
+            return np.where(s[0] > 0.5, s[1], s[2])
+        if op is Op.CNDGE:
+            return np.where(s[0] >= 0.5, s[1], s[2])
+        if op is Op.FRC:
+            return s[0] - np.floor(s[0])
+        if op is Op.ABS:
+            return np.abs(s[0])
+        if op is Op.DIVZ:
+            with np.errstate(all="ignore"):
+                return np.where(s[1] == 0.0, 1.0, s[0] / np.where(s[1] == 0.0, 1.0, s[1]))
+        if op in (Op.DP2ADD, Op.DP3, Op.DP4):
+            a, b = s[0], s[1]
+            d = _prod(a[:, 0], b[:, 0], zm) + _prod(a[:, 1], b[:, 1], zm)
+            if op is Op.DP2ADD:
+                d = d + s[2][:, 0]
+            else:
+                d = d + _prod(a[:, 2], b[:, 2], zm)
+                if op is Op.DP4:
+                    d = d + _prod(a[:, 3], b[:, 3], zm)
+            return np.repeat(d[:, None], 4, axis=1)
+        if op in (Op.RCP, Op.RSQ, Op.LOG, Op.EXP, Op.POW):
+            x = s[0][:, 0]
+            z = ins.attr("at_zero", np.inf)
+            with np.errstate(all="ignore"):
+                if op is Op.RCP:
+                    d = np.where(x == 0.0, z, 1.0 / np.where(x == 0.0, 1.0, x))
+                elif op is Op.RSQ:
+                    d = np.where(x == 0.0, z, 1.0 / np.sqrt(np.abs(x)))
+                elif op is Op.LOG:
+                    d = np.where(x == 0.0, z, np.log2(np.where(x == 0.0, 1.0, np.abs(x))))
+                elif op is Op.EXP:
+                    d = np.power(2.0, x)
+                else:
+                    d = np.power(np.abs(x), s[1][:, 0])
+            return np.repeat(d[:, None], 4, axis=1)
+        if op is Op.NRM:
+            a = s[0]
+            f = a[:, 0] * a[:, 0] + a[:, 1] * a[:, 1] + a[:, 2] * a[:, 2]
+            with np.errstate(all="ignore"):
+                k = np.where(f != 0.0, 1.0 / np.sqrt(np.where(f != 0.0, f, 1.0)), ins.attr("at_zero"))
+            return a * k[:, None]
+        if op is Op.SINCOS:
+            old = self.read_reg(ins.dst.reg).copy()
+            old[:, 0] = np.cos(s[0][:, 0])
+            old[:, 1] = np.sin(s[0][:, 0])
+            return old
+        if op is Op.CRS:
+            a, b = s
+            old = self.read_reg(ins.dst.reg).copy()
+            old[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+            old[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+            old[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+            return old
+        if op is Op.TEXLD:
+            return self.texld(ins, s[0])
+        if op is Op.TEXKILL:
+            a = s[0]
+            comps = ins.attr("comps", "xyz")
+            kill = np.zeros(n, dtype=bool)
+            for c in comps:
+                kill |= a[:, _IDX[c]] < 0.0
+            self.alive &= ~kill
+            return None
+        raise NotImplementedError(f"op {op}")  # pragma: no cover - enum is closed
+
+    def texld(self, ins, c: np.ndarray) -> np.ndarray:
+        from ..texture.sampler import sample_arrays
+        smp = ins.attr("sampler", 0)
+        tex = texture_for(self.inp, smp)
+        state = sampler_for(self.inp, smp)
+        coords = project_coords(ins, c, self.inp.projected.get(smp))
+        data, meta = tex.packed()
+        lod = texld_lod(tex, state, coords, c, ins)
+        return sample_arrays(data, meta, state.row(), coords[:, :3], lod)
+
+    def run(self, watch: int | None = None) -> RunResult:
+        records = [] if watch is not None else None
+        for bn, bundle in enumerate(self.p.bundles):
+            results = []
+            for ins in bundle:
+                r = self.compute(ins)
+                if ins.dst is not None:
+                    r = dst_pipeline(r, ins.dst, self.exact)
+                results.append((ins, r))
+            for ins, r in results:
+                if ins.dst is None:
+                    if records is not None:
+                        records.append((bn, ins, None, bool(self.alive[watch])))
+                    continue
+                reg = ins.dst.reg
+                cur = self.read_reg(reg)
+                if not cur.flags.writeable:
+                    cur = self.regs[reg] = cur.copy()
+                idx = [_IDX[ch] for ch in ins.dst.mask]
+                cur[:, idx] = r[:, idx]
+                if records is not None:
+                    records.append((bn, ins, cur[watch].copy(), bool(self.alive[watch])))
+        outs = [self.read_reg(r).copy() for r in self.p.outputs]
+        depth = self.read_reg(Reg(File.DEPTHOUT, 0))[:, 0].copy() if self.p.depth_output else None
+        return RunResult(outs, self.alive.copy(), depth, records)
+
+
+def project_coords(ins, c: np.ndarray, projected_count) -> np.ndarray:
+    """The coordinates a TEXLD samples at, after its projective divide (``project`` attr).
+
+    ``"w"``/``"z"``: divide x, y (and z for ``"w"``) by w / z (texldp, ps_1_4 ``_dw``/``_dz``);
+    ``"state"``: the stage's D3DTTFF_PROJECTED count k divides the first k-1 coordinates by
+    coordinate k-1; ``"none"``: as is. Returns (n, 4) float64.
+    """
+    mode = ins.attr("project", "none")
+    out = np.array(c, dtype=np.float64)
+    k = None
+    if mode == "w":
+        k = 4
+    elif mode == "z":
+        k = 3
+    elif mode == "state" and projected_count:
+        k = int(projected_count)
+    if k:
+        with np.errstate(all="ignore"):
+            q = out[:, k - 1:k].copy()
+            out[:, :k - 1] = out[:, :k - 1] / q
+    return out
+
+
+def texld_lod(tex, state, coords: np.ndarray, raw: np.ndarray, ins) -> np.ndarray:
+    """Mip level per pixel from 2x2-quad derivatives (0 when the texture has one level)."""
+    from ..texture.sampler import lod_from_derivatives
+    n = coords.shape[0]
+    lod = np.zeros(n)
+    if tex.num_levels > 1 and state.mip != "none":
+        if tex.kind == "cube":
+            from ..texture.cube import face_coords
+            _, s, t = face_coords(coords[:, 0], coords[:, 1], coords[:, 2])
+            st = np.stack([s, t], axis=1)
+        else:
+            st = coords[:, :2]
+        ddx, ddy = quad_lod_coords(st)
+        with np.errstate(all="ignore"):
+            lod = lod_from_derivatives(ddx, ddy, (tex.width, tex.height))
+    if ins.attr("bias", False):
+        lod = lod + raw[:, 3]
+    return lod
+
+
+def run(program: Program, inputs: RunInputs, exact: bool = False, watch: int | None = None) -> RunResult:
+    """Run an assigned program over ``inputs.n`` pixels.
+
+    Parameters
+    ----------
+    program : Program
+        Output of `retrogpu.ir.assign.assign_formats`.
+    inputs : RunInputs
+    exact : bool
+        The float64 shadow run: the same program with every rounding skipped.
+    watch : int, optional
+        Pixel index whose written registers are recorded after each instruction (for trace).
+
+    Returns
+    -------
+    RunResult
+    """
+    return _Machine(program, inputs, exact).run(watch)

@@ -1,0 +1,484 @@
+"""Precision profiles: what number format each part of a GPU's pixel pipeline computes in.
+
+A `Profile` is frozen and hashable. It names, per register file and per hardware unit, the
+`retrogpu.formats` format a write rounds to, plus the behaviour choices the sources leave open
+(the "Ambiguities" of the pipeline-semantics notes: rcp(0), log(0), 0*inf, co-issued cnd, signed
+texel decode, FP16 render-target rounding ...). Backends never see a profile: `retrogpu.ir.assign`
+turns it into formats stamped on the program.
+
+Every field of every built-in profile cites its source in ``Profile.notes`` (or says
+``Unverified:``); `profiles_table` renders them as the README table.
+
+>>> from retrogpu.formats import profiles
+>>> p = profiles.resolve("nv20")
+>>> p.texaddr, p.alu_ps1x
+('FP32', 'S9_NV')
+>>> profiles.resolve("r300").derive(alu_ps20="FP24_TRUNC").name
+'r300*'
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+
+from ..errors import ProfileError
+
+__all__ = ["Profile", "PROFILES", "resolve", "profile", "profiles_table", "FIELD_DOCS"]
+
+#: IEEE float32 largest finite value: D3D9's FLT_MAX in the rcp/rsq/log edge rules.
+FLT_MAX = 3.4028234663852886e38
+
+#: What each field means (the README profiles table uses this as its first column).
+FIELD_DOCS = {
+    "name": "profile name",
+    "description": "the hardware it models",
+    "ps_versions": "pixel-shader versions it runs (others raise ProfileError)",
+    "isas": "program kinds it runs: ps (D3D8/9), rc (register combiners / texture shaders), d3d7",
+    "max_general_combiners": "register-combiner general stages (GL_MAX_GENERAL_COMBINERS_NV)",
+    "texture_shaders": "NV_texture_shader available",
+    "per_stage_constants": "NV_register_combiners2 per-stage constants available",
+    "alu_ps1x": "format of ps_1_1-1_3 arithmetic writes (r#, t#)",
+    "alu_ps14": "format of ps_1_4 arithmetic writes",
+    "alu_ps20": "format of ps_2_0 full-precision writes",
+    "alu_ps20_pp": "format of ps_2_0 `_pp` writes",
+    "combiner": "format of register-combiner / D3D7 stage writes",
+    "combiner_final": "format of the final combiner's output",
+    "combiner_product": "format the AB/CD products round to before the sum (lowering writes them with unit='product')",
+    "texaddr": "format of texture-address-unit results (texm3x2/3x3 dots, texbem offsets, texcoord)",
+    "texcoord": "format texture coordinates are interpolated in",
+    "color_interp": "format colour interpolants v0/v1 are interpolated in (always saturated)",
+    "constants_ps1x": "format ps_1_x constants load into",
+    "constants_ps20": "format ps_2_0 constants load into",
+    "constant_clamp_ps1x": "ps_1_x constants (API and def) clamped to [-1, 1] on load",
+    "max_pixel_shader_value": "ps_1_x temporaries clamped to +-this (None: only the format's own range)",
+    "filter": "'texel': a filtered texel rounds to its texture's component format; 'exact': kept at texaddr precision",
+    "depth": "format of depth output",
+    "rcp_zero": "rcp(0) and rsq(0): 'inf' or 'flt_max'",
+    "log_zero": "log(0): '-flt_max' or '-inf'",
+    "zero_times_inf": "0 * inf and 0 * NaN in mul/mad/dp/lrp: 'zero' (D3D9 hardware) or 'ieee' (NaN)",
+    "coissue_cnd": "co-issued cnd in ps_1_1-1_3: 'bundle' (reads pre-pair state) or 'src1' (always src1)",
+    "signed_convention": "signed texel decode: 'nv' (n/128), 'd3d10' (max(n/127,-1)), 'gl' ((2n+1)/255)",
+    "hilo_third": "blue of a two-channel HILO-capable texel: 'd3d9' (1), 'one', 'hemisphere'",
+    "fp16_rt_rounding": "FP16 render-target conversion: 'nearest' (RNE, overflow to inf) or 'rtz' (D3D10)",
+}
+
+_PS1X = ((1, 1), (1, 2), (1, 3))
+_PS14 = _PS1X + ((1, 4),)
+_PS20 = _PS14 + ((2, 0),)
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A frozen precision profile. Use `resolve` for the built-ins and `derive` for variants.
+
+    Format fields hold names of `retrogpu.formats.ALL` (``"FP24"``); `format` resolves them.
+    ``notes`` maps field name to its source (``"DOC ..."``, ``"Unverified: ..."``).
+    """
+
+    name: str
+    description: str = ""
+    ps_versions: tuple = _PS20
+    isas: tuple = ("ps", "rc", "d3d7")
+    max_general_combiners: int = 8
+    texture_shaders: bool = True
+    per_stage_constants: bool = True
+    alu_ps1x: str = "FP32"
+    alu_ps14: str = "FP32"
+    alu_ps20: str = "FP32"
+    alu_ps20_pp: str = "FP32"
+    combiner: str = "FP32"
+    combiner_final: str = "FP32"
+    combiner_product: str | None = None
+    texaddr: str = "FP32"
+    texcoord: str = "FP32"
+    color_interp: str = "FP32"
+    constants_ps1x: str = "FP32"
+    constants_ps20: str = "FP32"
+    constant_clamp_ps1x: bool = True
+    max_pixel_shader_value: float | None = None
+    filter: str = "texel"
+    depth: str = "FP32"
+    rcp_zero: str = "inf"
+    log_zero: str = "-flt_max"
+    zero_times_inf: str = "zero"
+    coissue_cnd: str = "bundle"
+    signed_convention: str = "nv"
+    hilo_third: str = "d3d9"
+    fp16_rt_rounding: str = "nearest"
+    notes: tuple = field(default=(), compare=False, repr=False)
+
+    _CHOICES = {
+        "filter": ("texel", "exact"),
+        "rcp_zero": ("inf", "flt_max"),
+        "log_zero": ("-flt_max", "-inf"),
+        "zero_times_inf": ("zero", "ieee"),
+        "coissue_cnd": ("bundle", "src1"),
+        "signed_convention": ("nv", "d3d10", "d3d9", "gl"),
+        "hilo_third": ("d3d9", "one", "hemisphere"),
+        "fp16_rt_rounding": ("nearest", "rtz"),
+    }
+    _FORMAT_FIELDS = ("alu_ps1x", "alu_ps14", "alu_ps20", "alu_ps20_pp", "combiner", "combiner_final",
+                      "combiner_product", "texaddr", "texcoord", "color_interp", "constants_ps1x",
+                      "constants_ps20", "depth")
+
+    def __post_init__(self):
+        for key, allowed in self._CHOICES.items():
+            if getattr(self, key) not in allowed:
+                raise ProfileError(f"profile {self.name!r}: {key}={getattr(self, key)!r}; use one of {allowed}")
+        for key in self._FORMAT_FIELDS:
+            value = getattr(self, key)
+            if value is None and key == "combiner_product":
+                continue
+            if not isinstance(value, str):
+                value = getattr(value, "name", None)
+                if not isinstance(value, str):
+                    raise ProfileError(f"profile {self.name!r}: {key} must name a format")
+                object.__setattr__(self, key, value)
+        for isa in self.isas:
+            if isa not in ("ps", "rc", "d3d7"):
+                raise ProfileError(f"profile {self.name!r}: unknown isa {isa!r}")
+        v = self.max_pixel_shader_value
+        if v is not None and not (v > 0 and math.isfinite(v)):
+            raise ProfileError(f"profile {self.name!r}: max_pixel_shader_value must be positive and finite")
+        object.__setattr__(self, "ps_versions", tuple(tuple(x) for x in self.ps_versions))
+        object.__setattr__(self, "isas", tuple(self.isas))
+        if isinstance(self.notes, dict):
+            object.__setattr__(self, "notes", tuple(self.notes.items()))
+
+    # -- formats -----------------------------------------------------------------------------
+    def format(self, key: str):
+        """The `retrogpu.formats` format object of a format field (``profile.format("texaddr")``)."""
+        from . import ALL
+        if key not in self._FORMAT_FIELDS:
+            raise ProfileError(f"{key!r} is not a format field of Profile")
+        name = getattr(self, key)
+        if name is None:
+            return None
+        try:
+            return ALL[name]
+        except KeyError:
+            raise ProfileError(f"profile {self.name!r}: {key}={name!r} is not a format in retrogpu.formats.ALL") from None
+
+    def alu_format(self, isa: str, version: tuple, pp: bool = False):
+        """The arithmetic format of a program kind: ps 1.1-1.3 / 1.4 / 2.0 (``pp``), rc, d3d7."""
+        if isa == "ps":
+            if tuple(version) >= (2, 0):
+                return self.format("alu_ps20_pp" if pp else "alu_ps20")
+            return self.format("alu_ps14" if tuple(version) == (1, 4) else "alu_ps1x")
+        return self.format("combiner")
+
+    def constant_format(self, isa: str, version: tuple):
+        if isa == "ps" and tuple(version) >= (2, 0):
+            return self.format("constants_ps20")
+        if isa == "ps":
+            return self.format("constants_ps1x")
+        return self.format("combiner")
+
+    def note(self, key: str) -> str:
+        """The source of one field (``"Unverified"`` when none was recorded)."""
+        return dict(self.notes).get(key, "Unverified: no source recorded")
+
+    # -- capabilities --------------------------------------------------------------------------
+    def check_program(self, program) -> None:
+        """Raise `ProfileError` if this profile's hardware cannot run ``program``."""
+        isa = program.isa
+        if isa not in self.isas:
+            raise ProfileError(f"profile {self.name!r} ({self.description}) cannot run {isa!r} programs; "
+                               f"it runs {', '.join(self.isas)}")
+        if isa == "ps":
+            ver = tuple(program.version)
+            if ver not in self.ps_versions:
+                have = ", ".join(f"ps_{a}_{b}" for a, b in self.ps_versions)
+                raise ProfileError(f"profile {self.name!r} ({self.description}) cannot run ps_{ver[0]}_{ver[1]}; "
+                                   f"it runs {have}")
+        if isa == "rc":
+            n = program_general_stages(program)
+            if n > self.max_general_combiners:
+                raise ProfileError(f"profile {self.name!r} has {self.max_general_combiners} general combiners; "
+                                   f"the program uses {n}")
+            if program.stage_constants and not self.per_stage_constants:
+                raise ProfileError(f"profile {self.name!r} has no per-stage combiner constants (NV_register_combiners2)")
+
+    def derive(self, name: str | None = None, **changes) -> "Profile":
+        """A variant with some fields changed (``nv20.derive(coissue_cnd="src1")``).
+
+        The new profile is named ``name`` (default: the old name with ``*``); changed fields get
+        the note ``"derived from <old>"`` unless ``notes=`` says otherwise.
+        """
+        bad = set(changes) - {f.name for f in fields(self)}
+        if bad:
+            raise ProfileError(f"Profile has no field(s) {sorted(bad)}")
+        extra = changes.pop("notes", ()) or ()
+        notes = dict(self.notes)
+        for k in changes:
+            notes[k] = f"derived from {self.name}"
+        notes.update(dict(extra))
+        return replace(self, name=name or self.name + "*", notes=tuple(notes.items()), **changes)
+
+    def rows(self):
+        """(field, value, source) for every field but ``notes``."""
+        out = []
+        for f in fields(self):
+            if f.name == "notes":
+                continue
+            out.append((f.name, getattr(self, f.name), self.note(f.name)))
+        return out
+
+
+def program_general_stages(program) -> int:
+    """Number of register-combiner general stages a lowered rc program uses (attr ``stage``)."""
+    stages = {ins.attr("stage") for ins in program.instrs if ins.attr("unit", "alu") == "alu"}
+    stages.discard(None)
+    return len(stages)
+
+
+# ----------------------------------------------------------------------------------------------
+# Built-in profiles. Sources are short: "DOC <document>", "HW-OBS <who>", "FOLK", "Unverified".
+# ----------------------------------------------------------------------------------------------
+_SEM = "pipeline-semantics notes"
+
+_COMMON_NOTES = {
+    "name": "-",
+    "description": "-",
+    "constant_clamp_ps1x": "DOC D3D8 ps_1_x registers: c# range [-1, 1]; DXVK, Nine and Wine clamp on load",
+    "rcp_zero": "DOC D3D9 rcp/rsq pages: rcp(0) = +inf; HW-OBS (Nine comment) NV and AMD give inf",
+    "log_zero": "DOC D3D9 log page pseudo-code: log(0) = -FLT_MAX (Ambiguity 11)",
+    "zero_times_inf": "HW-OBS (Nine comment): all DX9 GPUs tested give 0*x = 0 for x = inf/NaN",
+    "coissue_cnd": "Ambiguity 4: both halves of a co-issued pair read pre-pair state (DXVK order); Wine's 'src1' is a derive",
+    "hilo_third": "DOC D3D9 texld page: missing channels of G16R16/V16U16 are 1 (Ambiguity 13)",
+    "fp16_rt_rounding": "Ambiguity 19: round to nearest even, overflow to inf (IEEE, NV_fragment_program)",
+    "depth": "Unverified: depth output kept at FP32",
+    "filter": "Unverified: a filtered texel is returned at its texture's component precision",
+    "texcoord": "DOC D3D9 ps_2_0 registers: t# are full-precision float; FP32 Unverified for fixed-function hardware",
+}
+
+
+def _profile(name, notes, **kw) -> Profile:
+    merged = dict(_COMMON_NOTES)
+    merged.update(notes)
+    return Profile(name=name, notes=tuple(merged.items()), **kw)
+
+
+REFRAST = _profile(
+    "refrast",
+    {
+        "ps_versions": "DOC D3D9 reference rasterizer runs ps_1_1-ps_2_0 (ps_2_x/3_0 not modelled)",
+        "isas": "emulator choice: an ideal FP32 machine runs every front end",
+        "max_general_combiners": "emulator choice: the NV_register_combiners maximum token COMBINER7",
+        "texture_shaders": "emulator choice", "per_stage_constants": "emulator choice",
+        **{k: "emulator choice: FP32 everywhere (the reference rasterizer computes in float32)" for k in
+           ("alu_ps1x", "alu_ps14", "alu_ps20", "alu_ps20_pp", "combiner", "combiner_final", "texaddr",
+            "color_interp", "constants_ps1x", "constants_ps20")},
+        "combiner_product": "emulator choice: products not rounded separately",
+        "max_pixel_shader_value": "Unverified: refrast's MaxPixelShaderValue; translators do not clamp temporaries",
+        "signed_convention": "Ambiguity 12: D3D9-generic profiles decode SNORM as max(n/127, -1)",
+    },
+    description="D3D9 reference rasterizer: IEEE FP32 everywhere",
+    signed_convention="d3d10",
+)
+
+NV20 = _profile(
+    "nv20",
+    {
+        "ps_versions": "FOLK: GeForce3 exposes ps_1_1 (D3D8.0 caps)",
+        "isas": "DOC GeForce3 has NV_register_combiners and NV_texture_shader; D3D7 stages run on the combiners",
+        "max_general_combiners": "DOC NV_register_combiners: NV20 has 8 general combiners",
+        "texture_shaders": "DOC NV_texture_shader was written for NV20",
+        "per_stage_constants": "DOC NV_register_combiners2 is an NV20 extension",
+        "alu_ps1x": "DOC NV_texture_shader issue 'signed fixed point': 9-bit combiner format n/255; "
+                    "clamped to [-1, 1]: FOLK GeForce3 MaxPixelShaderValue = 1",
+        "alu_ps14": "not run (ps_1_4 needs R200)", "alu_ps20": "not run", "alu_ps20_pp": "not run",
+        "combiner": "DOC NV_register_combiners / NV_texture_shader: 9-bit signed fixed point n/255",
+        "combiner_final": "Unverified: final combiner output at the 9-bit combiner precision",
+        "combiner_product": "Unverified: AB/CD products not rounded before the sum (Ambiguity 2)",
+        "texaddr": "DOC NV_texture_shader: dot-product and offset math is floating point (FP32 Unverified)",
+        "color_interp": "DOC D3D8: v# iterated at low precision, saturated; 8-bit Unverified",
+        "constants_ps1x": "DOC NV_register_combiners: constants are 8-bit colours; signed ps_1_x constants at 9 bits Unverified",
+        "constants_ps20": "not run",
+        "max_pixel_shader_value": "FOLK: GeForce3 MaxPixelShaderValue = 1 (the 9-bit format already clamps)",
+        "signed_convention": "DOC NV_texture_shader: signed 8-bit n/128, 16-bit n/32768",
+        "filter": "DOC NV_texture_shader3: HILO filtered at 16 bits; 8-bit formats at 8 bits Unverified",
+        "hilo_third": "DOC NV_texture_shader: unsigned HILO dot-product third term is 1.0 (slide 11 '(HI, LO, 1)')",
+    },
+    description="GeForce3: 9-bit combiners, FP32 texture-address unit",
+    ps_versions=_PS1X[:1], isas=("ps", "rc", "d3d7"), max_general_combiners=8,
+    texture_shaders=True, per_stage_constants=True,
+    alu_ps1x="S9_NV", alu_ps14="S9_NV", alu_ps20="FP32", alu_ps20_pp="FP32",
+    combiner="S9_NV", combiner_final="S9_NV", texaddr="FP32", color_interp="UNORM8",
+    constants_ps1x="S9_NV", constants_ps20="FP32", max_pixel_shader_value=1.0,
+    signed_convention="nv", hilo_third="one",
+)
+
+NV25 = NV20.derive(
+    "nv25", description="GeForce4 Ti: NV20 arithmetic, ps_1_1-ps_1_3",
+    ps_versions=_PS1X,
+    notes={"ps_versions": "FOLK: GeForce4 Ti exposes ps_1_3 (D3D8.1 caps)"},
+)
+
+R200 = _profile(
+    "r200",
+    {
+        "ps_versions": "DOC ATI_fragment_shader / D3D8.1: Radeon 8500 runs ps_1_1-ps_1_4",
+        "isas": "DOC R200 has no NV combiners; D3D7 stages run on its fixed-point ALU",
+        "max_general_combiners": "not applicable", "texture_shaders": "DOC no NV_texture_shader",
+        "per_stage_constants": "not applicable",
+        "alu_ps1x": "DOC ATI_fragment_shader: range [-8, 8]; bit width Unverified (R200_FIXED)",
+        "alu_ps14": "DOC ATI_fragment_shader: range [-8, 8]; bit width Unverified (R200_FIXED)",
+        "alu_ps20": "not run", "alu_ps20_pp": "not run",
+        "combiner": "Unverified: fixed-function stages on the same fixed-point ALU",
+        "combiner_final": "Unverified", "combiner_product": "Unverified: not rounded separately",
+        "texaddr": "Unverified: texture-coordinate math in FP32",
+        "color_interp": "DOC D3D8: v# saturated; 8-bit Unverified",
+        "constants_ps1x": "DOC D3D8: c# in [-1, 1], held in the ALU format (Unverified)",
+        "constants_ps20": "not run",
+        "max_pixel_shader_value": "DOC ATI_fragment_shader [-8, 8]; D3D8 ps_1_4 requires MaxPixelShaderValue >= 8",
+        "signed_convention": "Unverified: ATI signed decode; D3D-generic SNORM assumed (Ambiguity 12)",
+    },
+    description="Radeon 8500: ps_1_4 fixed point with range [-8, 8]",
+    ps_versions=_PS14, isas=("ps", "d3d7"), max_general_combiners=0, texture_shaders=False,
+    per_stage_constants=False,
+    alu_ps1x="R200_FIXED", alu_ps14="R200_FIXED", alu_ps20="FP32", alu_ps20_pp="FP32",
+    combiner="R200_FIXED", combiner_final="R200_FIXED", texaddr="FP32", color_interp="UNORM8",
+    constants_ps1x="R200_FIXED", constants_ps20="FP32", max_pixel_shader_value=8.0,
+    signed_convention="d3d10",
+)
+
+NV30 = _profile(
+    "nv30",
+    {
+        "ps_versions": "DOC GeForce FX runs ps_1_1-ps_2_0 (ps_2_x not modelled)",
+        "isas": "DOC NV30 keeps NV_register_combiners and NV_texture_shader", "max_general_combiners":
+        "DOC NV_register_combiners: 8 on NV2x and later", "texture_shaders": "DOC NV_texture_shader3 on NV30",
+        "per_stage_constants": "DOC NV_register_combiners2",
+        "alu_ps1x": "FOLK: GeForce FX runs ps_1_x and combiners on fx12 units; DOC NV_fragment_program fx12",
+        "alu_ps14": "FOLK: fx12 (as ps_1_1-1_3)",
+        "alu_ps20": "DOC Cg ps_2_0 profile: float is IEEE fp32 (denormals flushed, NV_fragment_program)",
+        "alu_ps20_pp": "DOC Cg ps_2_0 profile / NV_fragment_program: _pp runs at fp16 s10e5",
+        "combiner": "FOLK: combiners on fx12", "combiner_final": "FOLK: fx12",
+        "combiner_product": "Unverified: not rounded separately",
+        "texaddr": "DOC NV_texture_shader: floating-point math (FP32)",
+        "color_interp": "DOC D3D9: v# at least 8-bit [0, 1]; 8 bits Unverified",
+        "constants_ps1x": "FOLK: fx12", "constants_ps20": "DOC NV_fragment_program: fp32 constants",
+        "max_pixel_shader_value": "DOC NV_fragment_program: fx12 range [-2, 2047/1024] is the format's own range",
+        "signed_convention": "DOC NV_texture_shader: n/128, n/32768",
+    },
+    description="GeForce FX: FP32, FP16 for _pp, FX12 for ps_1_x and combiners",
+    ps_versions=_PS20, isas=("ps", "rc", "d3d7"), max_general_combiners=8, texture_shaders=True,
+    per_stage_constants=True,
+    alu_ps1x="FX12", alu_ps14="FX12", alu_ps20="FP32_FTZ", alu_ps20_pp="FP16",
+    combiner="FX12", combiner_final="FX12", texaddr="FP32", color_interp="UNORM8",
+    constants_ps1x="FX12", constants_ps20="FP32_FTZ", signed_convention="nv", hilo_third="one",
+)
+
+R300 = _profile(
+    "r300",
+    {
+        "ps_versions": "DOC Radeon 9700 runs ps_1_1-ps_2_0",
+        "isas": "DOC no NV combiners; D3D7 stages run on the FP24 ALU (Unverified)",
+        "max_general_combiners": "not applicable", "texture_shaders": "not applicable",
+        "per_stage_constants": "not applicable",
+        **{k: "DOC D3D9 sm3 precision table + HW-OBS (iXBT via Hexus): R3x0 computes in FP24 s16e7; "
+              "RNE and denormal flush Unverified (Ambiguity 20)" for k in
+           ("alu_ps1x", "alu_ps14", "alu_ps20", "combiner", "combiner_final", "constants_ps1x",
+            "constants_ps20", "texaddr")},
+        "alu_ps20_pp": "FOLK: R300 ignores _pp (FP24 for everything)",
+        "combiner_product": "not applicable",
+        "texcoord": "Unverified: texture coordinates interpolated in FP32 (D3D9 requires >= fp24)",
+        "color_interp": "DOC D3D9: v# at least 8-bit [0, 1]; 8 bits Unverified",
+        "max_pixel_shader_value": "Unverified: R300's PixelShader1xMaxValue; not clamped beyond FP24",
+        "signed_convention": "Ambiguity 12: D3D9-generic SNORM max(n/127, -1)",
+    },
+    description="Radeon 9700: FP24 for all arithmetic, _pp ignored",
+    ps_versions=_PS20, isas=("ps", "d3d7"), max_general_combiners=0, texture_shaders=False,
+    per_stage_constants=False,
+    alu_ps1x="FP24", alu_ps14="FP24", alu_ps20="FP24", alu_ps20_pp="FP24", combiner="FP24",
+    combiner_final="FP24", texaddr="FP24", color_interp="UNORM8", constants_ps1x="FP24",
+    constants_ps20="FP24", signed_convention="d3d10",
+)
+
+D3D9MIN = _profile(
+    "d3d9min",
+    {
+        "ps_versions": "DOC D3D9 ps_1_x and ps_2_0 pages",
+        "isas": "ps only: the D3D specification's minimums", "max_general_combiners": "not applicable",
+        "texture_shaders": "not applicable", "per_stage_constants": "not applicable",
+        "alu_ps1x": "DOC D3D8 ps_1_x: at least 8-bit intermediates, range >= [-1, 1] (9-bit n/255)",
+        "alu_ps14": "DOC D3D8 ps_1_4: MaxPixelShaderValue >= 8 (fixed point [-8, 8])",
+        "alu_ps20": "DOC D3D9 sm3 precision table: ps_2_0 full precision is at least fp24 s16e7",
+        "alu_ps20_pp": "DOC D3D9 sm3 precision table: partial precision is fp16 s10e5",
+        "combiner": "not run", "combiner_final": "not run", "combiner_product": "not run",
+        "texaddr": "DOC (book claim, Fosner): texture coordinates at least fp24",
+        "texcoord": "DOC (book claim, Fosner): texture coordinates at least fp24",
+        "color_interp": "DOC D3D9 input-color page: v# at least 8-bit unsigned [0, 1]",
+        "constants_ps1x": "DOC D3D8: c# in [-1, 1] at the intermediate precision",
+        "constants_ps20": "DOC D3D9: full precision (fp24)",
+        "max_pixel_shader_value": "DOC D3D8 caps: MaxPixelShaderValue >= 1 (the 9-bit format clamps)",
+        "signed_convention": "Ambiguity 12: SNORM max(n/127, -1)",
+    },
+    description="the D3D8/D3D9 specification's minimum precisions",
+    ps_versions=_PS20, isas=("ps",), max_general_combiners=0, texture_shaders=False,
+    per_stage_constants=False,
+    alu_ps1x="S9_NV", alu_ps14="R200_FIXED", alu_ps20="FP24", alu_ps20_pp="FP16", combiner="S9_NV",
+    combiner_final="S9_NV", texaddr="FP24", texcoord="FP24", color_interp="UNORM8",
+    constants_ps1x="S9_NV", constants_ps20="FP24", signed_convention="d3d10",
+)
+
+#: The built-in profiles by name. Other areas add theirs with `register`.
+PROFILES: dict[str, Profile] = {p.name: p for p in (REFRAST, NV20, NV25, R200, NV30, R300, D3D9MIN)}
+
+
+def register(p: Profile) -> Profile:
+    """Add a built-in profile (used by the combiners area for ``nv10``)."""
+    PROFILES[p.name] = p
+    return p
+
+
+def resolve(name_or_profile) -> Profile:
+    """A `Profile` from its name or itself; `ProfileError` names the known profiles otherwise."""
+    if isinstance(name_or_profile, Profile):
+        return name_or_profile
+    if isinstance(name_or_profile, str):
+        p = PROFILES.get(name_or_profile.lower())
+        if p is not None:
+            return p
+    raise ProfileError(f"unknown precision profile {name_or_profile!r}; known: {', '.join(PROFILES)}")
+
+
+#: ``retrogpu.profile(name)``: the facade's spelling of `resolve`.
+profile = resolve
+
+
+def _fmt_value(v) -> str:
+    if isinstance(v, tuple) and v and isinstance(v[0], tuple):
+        return " ".join(f"{a}_{b}" for a, b in v)
+    if isinstance(v, tuple):
+        return ",".join(map(str, v))
+    return str(v)
+
+
+def profiles_table(names=None) -> str:
+    """The Markdown table of every field of the built-in profiles, with the source of each value."""
+    names = list(names or PROFILES)
+    profs = [resolve(n) for n in names]
+    head = "| field | " + " | ".join(names) + " |"
+    lines = [head, "|" + "---|" * (len(names) + 1)]
+    for f in fields(Profile):
+        if f.name in ("notes", "name"):
+            continue
+        cells = []
+        for p in profs:
+            cells.append(f"{_fmt_value(getattr(p, f.name))}")
+        lines.append(f"| `{f.name}` | " + " | ".join(cells) + " |")
+    lines.append("")
+    lines.append("Sources, per field and profile:")
+    lines.append("")
+    for f in fields(Profile):
+        if f.name in ("notes", "name", "description"):
+            continue
+        srcs = {}
+        for p in profs:
+            srcs.setdefault(p.note(f.name), []).append(p.name)
+        parts = "; ".join(f"{'/'.join(ps)}: {s}" for s, ps in srcs.items())
+        lines.append(f"- `{f.name}` ({FIELD_DOCS[f.name]}) — {parts}")
+    return "\n".join(lines)

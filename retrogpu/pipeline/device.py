@@ -1,0 +1,325 @@
+"""The Device: D3D8/D3D9-style host code for one render target.
+
+Host code ports line by line from a D3D8/D3D9 program::
+
+    import retrogpu as rg
+    dev = rg.Device(256, 256, precision="nv20")             # A8R8G8B8 target, numba executor
+    dev.set_texture(0, rg.Texture.from_array(hilo, format="G16R16", kind="cube"))
+    dev.set_sampler(0, filter="linear", address="clamp")
+    dev.set_pixel_shader(rg.shader(listing))
+    dev.set_render_state(color_write_enable="rg")
+    dev.clear((0, 0, 0, 1))
+    dev.draw_quad(positions=[(-1, -1), (-1, 1), (1, -1), (1, 1)],
+                  texcoords={0: [(0, 1), (0, 0), (1, 1), (1, 0)]}, diffuse=(1, 1, 1, 1))
+    img = dev.target.values
+
+State mirrors D3D9: SetTexture / SetSamplerState (`set_texture`, `set_sampler`),
+SetTextureStageState (`set_texture_stage_state`: D3DTTFF_PROJECTED, bump-environment matrix and
+luminance scale/offset), SetPixelShader / SetPixelShaderConstantF (`set_pixel_shader`,
+`set_constant`), D3DRS_COLORWRITEENABLE / blending / D3DRS_TEXTUREFACTOR (`set_render_state`),
+SetRenderTarget (`set_render_target`), Clear, and `draw_quad` for a screen quad (the only geometry
+modelled). The precision profile is chosen once (``precision=``); a single draw may override it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import DeviceError
+from ..ir.program import (STATE_BUMPENV, STATE_BUMPLUM, STATE_COUNT, STATE_STAGECONST, STATE_TFACTOR,
+                          File, Program, Reg)
+from .raster import PIXEL_CENTERS, QuadGrid, rasterize_quad
+
+__all__ = ["Device", "EXECUTORS"]
+
+EXECUTORS = ("fast", "reference")
+MAX_STAGES = 16
+MAX_TEXCOORDS = 8
+
+
+def _rgba(value, what):
+    v = tuple(float(x) for x in value)
+    if len(v) != 4:
+        raise DeviceError(f"{what}: expected 4 components (r, g, b, a), got {len(v)}")
+    return v
+
+
+class Device:
+    """A D3D-like device drawing into one render target.
+
+    Parameters
+    ----------
+    width, height : int
+        Render-target size in pixels.
+    precision : str or Profile
+        Precision profile (`retrogpu.formats.profiles`), e.g. ``"nv20"``, ``"r300"``, ``"refrast"``.
+    format : str
+        Render-target texel format (default A8R8G8B8).
+    executor : {"fast", "reference"}
+        The numba tile interpreter (default) or the numpy reference; both give the same bits.
+    pixel_center : {"d3d9", "gl"}
+        Where pixel (x, y) samples its interpolants: (x, y) for D3D9, (x + 0.5, y + 0.5) for GL.
+    """
+
+    def __init__(self, width: int, height: int, precision="refrast", format: str = "A8R8G8B8",
+                 executor: str = "fast", pixel_center: str = "d3d9"):
+        from ..formats.profiles import resolve
+        if executor not in EXECUTORS:
+            raise DeviceError(f"executor must be one of {EXECUTORS}, got {executor!r}")
+        if pixel_center not in PIXEL_CENTERS:
+            raise DeviceError(f"pixel_center must be one of {tuple(PIXEL_CENTERS)}, got {pixel_center!r}")
+        if int(width) < 1 or int(height) < 1:
+            raise DeviceError(f"render-target size must be positive, got {width}x{height}")
+        self.profile = resolve(precision)
+        self.executor = executor
+        self.pixel_center = pixel_center
+        self._width, self._height = int(width), int(height)
+        self._textures: dict[int, object] = {}
+        self._samplers: dict[int, object] = {}
+        self._projected: dict[int, int] = {}
+        self._state = np.zeros((STATE_COUNT, 4), dtype=np.float64)
+        self._constants = np.zeros((32, 4), dtype=np.float64)
+        self._shader: Program | None = None
+        #: Hook for fixed-function front ends (D3D7 stages): a callable ``f(device) -> Program``
+        #: used when no pixel shader is set.
+        self.stage_program = None
+        self._write_mask = "rgba"
+        self._blend = None
+        self._cache: dict = {}
+        self.last_draw = None
+        self.set_render_target(format=format)
+
+    # -- render target ---------------------------------------------------------------------------
+    def set_render_target(self, format: str | None = None, width: int | None = None, height: int | None = None,
+                          target=None):
+        """Create (or attach) the render target. Its contents start cleared to 0."""
+        from .target import RenderTarget
+        if target is not None:
+            self.target = target
+            self._width, self._height = target.width, target.height
+            return self.target
+        fmt = format or self.target.format
+        self._width = int(width or self._width)
+        self._height = int(height or self._height)
+        self.target = RenderTarget(self._width, self._height, getattr(fmt, "name", fmt))
+        return self.target
+
+    @property
+    def width(self) -> int:
+        return self._width
+
+    @property
+    def height(self) -> int:
+        return self._height
+
+    # -- textures and samplers -------------------------------------------------------------------
+    def _stage(self, stage, limit=MAX_STAGES):
+        if not isinstance(stage, (int, np.integer)) or not 0 <= stage < limit:
+            raise DeviceError(f"stage must be an integer in [0, {limit}), got {stage!r}")
+        return int(stage)
+
+    def set_texture(self, stage: int, texture):
+        """Bind a `Texture` to a stage (sampler). ``None`` unbinds."""
+        stage = self._stage(stage)
+        if texture is None:
+            self._textures.pop(stage, None)
+        else:
+            if not hasattr(texture, "packed"):
+                raise DeviceError(f"set_texture: expected a retrogpu.Texture, got {type(texture).__name__}")
+            self._textures[stage] = texture
+
+    def set_sampler(self, stage: int, state=None, *, address=None, **kw):
+        """Sampler state of a stage: a `SamplerState`, or its fields (``filter="linear"``,
+        ``mip=``, ``address="clamp"`` for all three, ``address_u=`` ..., ``border=``, ``lod_bias=``)."""
+        from ..texture.sampler import SamplerState
+        stage = self._stage(stage)
+        if state is None:
+            state = SamplerState.make(address=address, **kw)
+        elif not isinstance(state, SamplerState):
+            raise DeviceError("set_sampler: give a SamplerState or keyword fields")
+        self._samplers[stage] = state
+
+    def set_texture_stage_state(self, stage: int, *, projected: bool | None = None, count: int = 4,
+                                bump_env=None, lscale: float | None = None, loffset: float | None = None):
+        """D3DTSS state of a stage.
+
+        ``projected=True`` with ``count`` (D3DTTFF_COUNT2..4) sets D3DTTFF_PROJECTED: a ps_1_1-1_3
+        ``tex`` divides the first count-1 coordinates by coordinate count-1. ``bump_env`` is
+        (M00, M01, M10, M11); ``lscale``/``loffset`` are D3DTSS_BUMPENVLSCALE/LOFFSET.
+        """
+        stage = self._stage(stage)
+        if projected is not None:
+            if projected:
+                if count not in (2, 3, 4):
+                    raise DeviceError("D3DTTFF_PROJECTED needs count 2, 3 or 4")
+                self._projected[stage] = int(count)
+            else:
+                self._projected.pop(stage, None)
+        if bump_env is not None:
+            m = tuple(float(x) for x in bump_env)
+            if len(m) != 4:
+                raise DeviceError("bump_env is (M00, M01, M10, M11)")
+            self._set_state(STATE_BUMPENV + self._stage(stage, 8), m)
+        if lscale is not None or loffset is not None:
+            row = self._state[STATE_BUMPLUM + self._stage(stage, 8)]
+            if lscale is not None:
+                row[0] = np.float32(lscale)
+            if loffset is not None:
+                row[1] = np.float32(loffset)
+
+    def set_bump_env(self, stage: int, m00: float = 1.0, m01: float = 0.0, m10: float = 0.0, m11: float = 1.0,
+                     lscale: float | None = None, loffset: float | None = None):
+        """D3DTSS_BUMPENVMAT00..11 (and optionally LSCALE/LOFFSET) of a stage."""
+        self.set_texture_stage_state(stage, bump_env=(m00, m01, m10, m11), lscale=lscale, loffset=loffset)
+
+    def _set_state(self, index, value):
+        # Device state is stored as the API's float32 values.
+        self._state[index] = np.asarray(value, dtype=np.float32)
+
+    # -- shader and constants ------------------------------------------------------------------
+    def set_pixel_shader(self, program: Program | None):
+        """Bind a lowered `Program` (isa ``"ps"``, ``"rc"`` or ``"d3d7"``); None unbinds."""
+        if program is not None and not isinstance(program, Program):
+            raise DeviceError(f"set_pixel_shader: expected a retrogpu Program, got {type(program).__name__}"
+                              " (use retrogpu.shader(text))")
+        self._shader = program
+
+    @property
+    def pixel_shader(self):
+        return self._shader
+
+    def set_constant(self, index: int, value):
+        """SetPixelShaderConstantF for one register c<index> (API float32 values)."""
+        if not isinstance(index, (int, np.integer)) or not 0 <= index < 256:
+            raise DeviceError(f"constant index must be in [0, 256), got {index!r}")
+        if index >= len(self._constants):
+            grown = np.zeros((index + 1, 4))
+            grown[:len(self._constants)] = self._constants
+            self._constants = grown
+        self._constants[index] = np.asarray(_rgba(value, f"c{index}"), dtype=np.float32)
+
+    def set_constants(self, start: int, values):
+        """Several consecutive constants from ``start``."""
+        for i, v in enumerate(values):
+            self.set_constant(start + i, v)
+
+    def set_stage_constant(self, stage: int, value):
+        """D3DTSS_CONSTANT of a stage (fixed-function per-stage constant)."""
+        self._set_state(STATE_STAGECONST + self._stage(stage, 8), _rgba(value, "stage constant"))
+
+    def set_render_state(self, *, color_write_enable: str | None = None, blend="keep",
+                         texture_factor=None):
+        """D3DRS_COLORWRITEENABLE (a subset of "rgba"), blending (a `BlendState` or None for
+        none) and D3DRS_TEXTUREFACTOR (RGBA)."""
+        if color_write_enable is not None:
+            m = color_write_enable.lower()
+            if any(c not in "rgba" for c in m) or len(set(m)) != len(m):
+                raise DeviceError(f"color_write_enable must be a subset of 'rgba', got {color_write_enable!r}")
+            self._write_mask = "".join(c for c in "rgba" if c in m)
+        if blend != "keep":
+            self._blend = blend
+        if texture_factor is not None:
+            self._set_state(STATE_TFACTOR, _rgba(texture_factor, "texture factor"))
+
+    def clear(self, rgba=(0.0, 0.0, 0.0, 0.0)):
+        """Clear the render target to a colour (converted by the target's format)."""
+        self.target.clear(_rgba(rgba, "clear colour"))
+
+    # -- drawing ---------------------------------------------------------------------------------
+    def _program(self) -> Program:
+        if self._shader is not None:
+            return self._shader
+        if self.stage_program is not None:
+            return self.stage_program(self)
+        raise DeviceError("no pixel shader set (set_pixel_shader) and no fixed-function stages")
+
+    def prepared(self, precision=None) -> Program:
+        """The bound program with formats assigned for the bound textures (cached)."""
+        from ..formats.profiles import resolve
+        from ..ir.assign import assign_formats
+        prof = resolve(precision) if precision is not None else self.profile
+        prog = self._program()
+        sig = tuple(sorted((s, t.format.name) for s, t in self._textures.items()))
+        key = (prog, prof, sig)
+        got = self._cache.get(key)
+        if got is None:
+            got = assign_formats(prog, prof, dict(self._textures))
+            if len(self._cache) > 64:
+                self._cache.clear()
+            self._cache[key] = got
+        return got
+
+    def _textures_for(self, prof):
+        out = {}
+        for s, t in self._textures.items():
+            # The profile decides how signed texels and HILO blue decode (Ambiguities 12, 13).
+            conv = "d3d10" if prof.signed_convention == "d3d9" else prof.signed_convention
+            if hasattr(t, "with_decode") and (t.convention != conv or t.hilo_third != prof.hilo_third):
+                t = t.with_decode(conv, prof.hilo_third)
+            out[s] = t
+        return out
+
+    def draw_quad(self, positions, texcoords=None, diffuse=None, specular=None, fog=None, *,
+                  pretransformed: bool = False, precision=None):
+        """Draw a quad (four vertices in triangle-strip order: v0 v1 v2, v2 v1 v3).
+
+        Parameters
+        ----------
+        positions : four (x, y[, z[, w]])
+            Clip space, or screen pixels (x, y, z, rhw) with ``pretransformed=True``.
+        texcoords : dict stage -> one tuple or four tuples of 1-4 components, optional
+            Up to 8 texture-coordinate sets; missing components read (0, 0, 0, 1).
+        diffuse, specular, fog : RGBA for all vertices or four of them, optional
+            Colour interpolants v0, v1 (default white / black) and fog (INPUT 2).
+        precision : str or Profile, optional
+            Override the device's profile for this draw.
+        """
+        from ..exec.common import RunInputs
+        from ..formats.profiles import resolve
+        prof = resolve(precision) if precision is not None else self.profile
+        program = self.prepared(prof)
+        grid = QuadGrid(self._width, self._height)
+        attrs = {}
+        tcs = dict(texcoords or {})
+        for stage in tcs:
+            if not isinstance(stage, (int, np.integer)) or not 0 <= stage < MAX_TEXCOORDS:
+                raise DeviceError(f"texcoords: stage must be in [0, {MAX_TEXCOORDS}), got {stage!r}")
+        for stage, v in tcs.items():
+            attrs[Reg(File.TEXCOORD, int(stage))] = v
+        attrs[Reg(File.INPUT, 0)] = diffuse if diffuse is not None else (1.0, 1.0, 1.0, 1.0)
+        attrs[Reg(File.INPUT, 1)] = specular if specular is not None else (0.0, 0.0, 0.0, 0.0)
+        if fog is not None:
+            attrs[Reg(File.INPUT, 2)] = fog
+        ras = rasterize_quad(grid, positions, attrs, pretransformed=pretransformed,
+                             pixel_center=self.pixel_center)
+        inputs = RunInputs(n=grid.n, attributes=ras.attributes, constants=self._constants.copy(),
+                           state=self._state.copy(), textures=self._textures_for(prof),
+                           samplers=dict(self._samplers), projected=dict(self._projected))
+        for s in {i.attr("sampler", 0) for i in program.instrs if i.op.name == "TEXLD"}:
+            if s not in inputs.textures:
+                raise DeviceError(f"the shader samples stage {s} but no texture is set there (set_texture)")
+        if self.executor == "fast":
+            from ..exec.fast import run
+        else:
+            from ..exec.reference import run
+        result = run(program, inputs)
+        colour = grid.to_image(result.outputs[0]) if result.outputs else None
+        alive = grid.to_image(result.alive & ras.covered)
+        self.last_draw = {"program": program, "inputs": inputs, "grid": grid, "covered": ras.covered,
+                          "profile": prof, "write_mask": self._write_mask}
+        if colour is not None:
+            self._write(colour, alive, prof)
+        return result
+
+    def _write(self, colour, alive, prof):
+        kw = {}
+        try:
+            import inspect
+            params = inspect.signature(self.target.write).parameters
+        except (TypeError, ValueError):  # pragma: no cover
+            params = {}
+        if "fp16_rounding" in params:
+            kw["fp16_rounding"] = prof.fp16_rt_rounding
+        elif "rounding" in params:
+            kw["rounding"] = prof.fp16_rt_rounding
+        self.target.write(colour, alive, write_mask=self._write_mask, blend=self._blend, **kw)
