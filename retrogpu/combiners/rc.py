@@ -735,22 +735,23 @@ def _lower_general(g: General, stage: int, local, writes, b: Builder):
             op = Op.DP3 if o.kind == "dot" else Op.MUL
             products.append(Instr(op, Dst(x, mask), (_src(o.a, p.which, writes, local, b),
                                                       _src(o.b, p.which, writes, local, b)),
-                                  attrs(unit="alu", rc="product"),
+                                  attrs(unit="product", stage=stage),
                                   note=f"stage {stage} {p.which} {'AB' if x is ab else 'CD'}"))
             regs.append(x)
         for o, x in ((p.ab, ab), (p.cd, cd)):
             if o is not None and o.dst.name != "discard":
                 outputs.append(Instr(Op.MOV, Dst(_reg(o.dst.name, writes), mask, shift, bias), (Src(x),),
-                                     attrs(unit="alu"), note=f"stage {stage} {p.which} output"))
+                                     attrs(unit="alu", stage=stage), note=f"stage {stage} {p.which} output"))
         ms = p.muxsum
         if ms is not None and ms.dst.name != "discard":
             d = Dst(_reg(ms.dst.name, writes), mask, shift, bias)
             if ms.kind == "sum":
-                outputs.append(Instr(Op.ADD, d, (Src(ab), Src(cd)), attrs(unit="alu"),
+                outputs.append(Instr(Op.ADD, d, (Src(ab), Src(cd)), attrs(unit="alu", stage=stage),
                                      note=f"stage {stage} {p.which} sum"))
             else:
                 # Hardware: NV_register_combiners (Aug 2000 fix): spare0.a >= 0.5 selects CD.
-                outputs.append(Instr(Op.CNDGE, d, (Src(SPARE0, "wwww"), Src(cd), Src(ab)), attrs(unit="alu"),
+                outputs.append(Instr(Op.CNDGE, d, (Src(SPARE0, "wwww"), Src(cd), Src(ab)),
+                                     attrs(unit="alu", stage=stage),
                                      note=f"stage {stage} {p.which} mux"))
     b.emit(products)
     b.emit(outputs)

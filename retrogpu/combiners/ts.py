@@ -267,7 +267,7 @@ def lower_ts(src: TSSource, b: Builder):
                 # rgb *= clamp01(bias + scale * MAG); MAG is the offset texture's third component.
                 b.emit([Instr(Op.MAD, Dst(f, sat=True), (Src(_tex(x.tex), "zzzz"), Src(sb, "xxxx"),
                                                          Src(sb, "yyyy")), attrs(**TA))])
-                b.emit([Instr(Op.MUL, Dst(_tex(i), "xyz"), (Src(_tex(i)), Src(f)), attrs(unit="tex"),
+                b.emit([Instr(Op.MUL, Dst(_tex(i), "xyz"), (Src(_tex(i)), Src(f)), attrs(unit="tex", sampler=i),
                               note=f"unit {i}: offset scale")])
         elif fam in ("dependent_ar", "dependent_gb"):
             swz = "wxxx" if fam == "dependent_ar" else "yzzz"
