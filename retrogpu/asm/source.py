@@ -1,0 +1,64 @@
+"""The source-level program: what the listing (or the token stream) says, before lowering.
+
+``ShaderSource`` is what ``Program.source`` holds for D3D pixel shaders. It prints canonical
+assembly (``to_text``) and D3D8/D3D9 tokens (``to_bytecode``). Registers are named as in the
+listing: kind ``r v c t s oC oDepth`` and an index. Swizzles are 4 letters of ``xyzw``; write
+masks ordered subsets of ``xyzw``; source modifiers are the names of ``tables.SRCMOD_CODE``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from . import tables as T
+
+
+@dataclass(frozen=True)
+class Operand:
+    kind: str                    # r v c t s oC oDepth
+    index: int = 0
+    swizzle: str = "xyzw"        # sources
+    mod: str = ""                # sources: tables.SRCMOD_CODE name
+    mask: str = "xyzw"           # destinations
+    shift: int = 0               # destinations: Dst.shift
+    sat: bool = False
+    pp: bool = False
+    centroid: bool = False
+    line: int = field(default=0, compare=False)
+    col: int = field(default=0, compare=False)
+
+    @property
+    def name(self) -> str:
+        return self.kind if self.kind == "oDepth" else f"{self.kind}{self.index}"
+
+
+@dataclass(frozen=True)
+class Instruction:
+    row: T.Row
+    dst: Operand | None = None
+    srcs: tuple[Operand, ...] = ()
+    coissue: bool = False
+    values: tuple[float, ...] = ()        # def: four float32 values
+    decl: str = ""                        # dcl of s#: 2d | cube | volume
+    decl_token: int = 0                   # dcl of v#/t#: the raw declaration token (usage bits)
+    line: int = field(default=0, compare=False)
+    col: int = field(default=0, compare=False)
+
+    @property
+    def mnemonic(self) -> str:
+        return self.row.mnemonic
+
+
+@dataclass(frozen=True)
+class ShaderSource:
+    version: tuple[int, int]
+    instructions: tuple[Instruction, ...]
+    filename: str = field(default="<shader>", compare=False)
+
+    def to_text(self) -> str:
+        from .disasm import disassemble
+        return disassemble(self)
+
+    def to_bytecode(self):
+        from .bytecode import encode
+        return encode(self)

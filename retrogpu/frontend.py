@@ -1,0 +1,58 @@
+"""``retrogpu.shader``: any shader listing or token stream -> lowered IR ``Program``."""
+
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+
+from .errors import ShaderSyntaxError
+
+
+def shader(source, *, filename: str | None = None, validate: bool = True):
+    """Read a pixel shader and lower it to the IR.
+
+    Parameters
+    ----------
+    source : str, bytes, numpy array, sequence of int or ShaderSource
+        Text starting with ``!!RC1.0`` or ``!!TS1.0`` goes to ``retrogpu.combiners.parse``;
+        other text is Direct3D 8/9 pixel-shader assembly (``ps_1_1`` ... ``ps_2_0``); bytes,
+        uint32 arrays and sequences of ints are D3D8/D3D9 bytecode (comment tokens skipped).
+    filename : str, optional
+        Name used in error messages (default ``"<shader>"``).
+    validate : bool
+        Apply the per-version validation rules (default True). ``False`` only lowers, for
+        tools that must read what a validator would refuse.
+
+    Returns
+    -------
+    retrogpu.Program
+        ``program.source`` keeps the source-level listing: ``program.to_text()`` prints
+        canonical assembly and ``program.to_bytecode()`` the token stream.
+
+    Raises
+    ------
+    retrogpu.ShaderSyntaxError, retrogpu.ShaderValidationError
+        With ``file``, ``line``, ``col``, ``rule`` and ``legal`` set.
+    """
+    from .asm import bytecode, lower, parse
+    from .asm import validate as validation
+    from .asm.source import ShaderSource
+
+    name = filename or "<shader>"
+    if isinstance(source, str):
+        head = source.lstrip()
+        if head.startswith("!!RC1.0") or head.startswith("!!TS1.0"):
+            combiners = importlib.import_module("retrogpu.combiners")
+            return combiners.parse(source, filename=name)
+        src = parse.parse(source, name)
+    elif isinstance(source, ShaderSource):
+        src = source
+    elif isinstance(source, (bytes, bytearray, memoryview, np.ndarray, list, tuple)):
+        src = bytecode.decode(source, name)
+    else:
+        raise ShaderSyntaxError(f"cannot read a shader from a {type(source).__name__}", file=name,
+                                rule="input", legal="text, bytes, a uint32 array or a list of ints")
+    if validate:
+        validation.validate(src)
+    return lower.lower(src)
