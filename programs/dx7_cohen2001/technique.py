@@ -1,0 +1,142 @@
+"""Cohen, Tchou, Hawkins, Debevec, "Real-Time High-Dynamic Range Texture Mapping" (EGWR 2001),
+as the talk presents it (slides 9-10): an HDR panorama split into 8-bit textures and recombined
+per pixel by GeForce2 register combiners; a combiner set-up serves one exposure range, so the
+exposure changes per primitive (one draw call = one set-up).
+
+RECONSTRUCTION (the paper's split rule and scales are not available; spec hdr-techniques §1,
+"Recommended model"): the gamma-encoded value t = v^(1/γ) (γ = 2.2) is stored in N clamped 8-bit
+planes T_k = clamp(t / F^k), F = 4, k = 0 .. N−1. The display value is d = clamp(a·t) with
+a = e^(1/γ) (an 8-bit display of gamma 2.2). For an exposure whose window top 1/a lies in
+(F^(k−1), F^k] only planes k−1 and k are resident and
+
+    d = clamp(s'·T_(k−1) + s·max(0, T_k − 1/F)),   s = a·F^k ∈ (1, F],  s' = s/F
+
+(the "sum with clamped-plane correction": below t = F^(k−1) the coarse term is zero, above it the
+fine plane is saturated). F = 4 is chosen so that s fits one ×4 output scale of a general
+combiner; ``planes.rc`` uses both of the GeForce2's two general stages. The range k = 0
+(e ≥ 1) uses ``plane0.rc`` (d = clamp(a·T_0), a ≤ 4).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+NAME = "dx7_cohen2001"
+TITLE = "Cohen et al. 2001: HDR texture maps as 8-bit planes recombined by register combiners (DX7)"
+PROFILE = "nv10"
+EXPOSURES = (1.0, 0.25, 0.0625, 0.015625)
+
+HERE = Path(__file__).resolve().parent
+
+#: Unverified (reconstruction, spec §1): display/encoding gamma and plane ratio.
+GAMMA = 2.2
+PLANE_RATIO = 4
+#: Hardware: the largest general-combiner output scale (NV_register_combiners, scale_by_four).
+MAX_SCALE = 4.0
+PLANE_FORMAT = "X8R8G8B8"
+
+
+def listing(name: str) -> str:
+    """The text of one of this technique's listings (``plane0.rc``, ``planes.rc``)."""
+    return (HERE / name).read_text()
+
+
+def plane_count(v_max: float) -> int:
+    """Planes needed so that the coarsest holds t_max = v_max^(1/γ) unclamped."""
+    t_max = max(float(v_max), 1e-30) ** (1.0 / GAMMA)
+    if t_max <= 1.0:
+        return 1
+    return int(math.ceil(math.log(t_max, PLANE_RATIO) - 1e-12)) + 1
+
+
+def planes(scene) -> list:
+    """The 8-bit planes as floats (the format rounds them): list of H×W×3 arrays T_k."""
+    s = np.asarray(scene, dtype=np.float64)[..., :3]
+    t = np.maximum(s, 0.0) ** (1.0 / GAMMA)
+    n = plane_count(float(np.max(s)) if s.size else 0.0)
+    return [np.clip(t / float(PLANE_RATIO) ** k, 0.0, 1.0) for k in range(n)]
+
+
+def setup(exposure: float, n_planes: int) -> dict:
+    """The combiner set-up of one exposure range: program name, resident planes, constants.
+
+    Raises `retrogpu.Error` when the exposure is outside what the planes and ×4 scale can show.
+    """
+    from retrogpu import Error
+    e = float(exposure)
+    if not (e > 0.0 and math.isfinite(e)):
+        raise Error(f"exposure must be positive and finite, got {exposure!r}")
+    a = e ** (1.0 / GAMMA)
+    top = 1.0 / a                       # the window top in t
+    if top <= 1.0:
+        if a > MAX_SCALE:
+            raise Error(f"exposure {e:g} needs a gain {a:.3g} > {MAX_SCALE:g} on the finest plane")
+        return {"program": "plane0.rc", "k": 0, "planes": (0,), "const0": a / MAX_SCALE, "const1": 0.0,
+                "s": a, "s_prime": 0.0}
+    k = int(math.ceil(math.log(top, PLANE_RATIO) - 1e-12))
+    if k >= n_planes:
+        k = n_planes - 1                # everything above is saturated in the coarsest plane anyway
+        if k == 0:
+            return {"program": "plane0.rc", "k": 0, "planes": (0,), "const0": a / MAX_SCALE,
+                    "const1": 0.0, "s": a, "s_prime": 0.0}
+    s = a * PLANE_RATIO ** k
+    c0 = s / MAX_SCALE
+    return {"program": "planes.rc", "k": k, "planes": (k - 1, k), "const0": c0,
+            "const1": c0 / PLANE_RATIO, "s": s, "s_prime": s / PLANE_RATIO}
+
+
+def _full_quad(w, h):
+    """A full-target quad in pretransformed screen space, shifted by −½ pixel so that pixel
+    centres sample texel centres (D3D9 "Directly Mapping Texels to Pixels"); strip order TL, BL,
+    TR, BR with texcoords 0..1 (t down)."""
+    x0, y0, x1, y1 = -0.5, -0.5, w - 0.5, h - 0.5
+    pos = [(x0, y0, 0.0, 1.0), (x0, y1, 0.0, 1.0), (x1, y0, 0.0, 1.0), (x1, y1, 0.0, 1.0)]
+    return pos, [(0.0, 0.0), (0.0, 1.0), (1.0, 0.0), (1.0, 1.0)]
+
+
+def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), executor="fast"):
+    """Show the panorama at each exposure; each exposure is one primitive with its own set-up."""
+    import retrogpu as rg
+    from retrogpu.analysis.result import TechniqueResult
+
+    w, h = int(size[0]), int(size[1])
+    tex = [rg.Texture.from_array(p, format=PLANE_FORMAT) for p in planes(scene)]
+    progs = {name: rg.shader(listing(name)) for name in ("plane0.rc", "planes.rc")}
+    dev = rg.Device(w, h, precision=precision, executor=executor)
+    pos, uv = _full_quad(w, h)
+    display, setups = {}, {}
+    for e in exposures:
+        st = setup(e, len(tex))
+        dev.set_pixel_shader(progs[st["program"]])
+        for unit, k in enumerate(st["planes"]):
+            dev.set_texture(unit, tex[k])
+            dev.set_sampler(unit, filter="linear", address="clamp")
+        dev.set_constant(0, (st["const0"],) * 3 + (0.0,))
+        dev.set_constant(1, (st["const1"],) * 3 + (0.0,))
+        dev.clear((0.0, 0.0, 0.0, 1.0))
+        dev.draw_quad(positions=pos, pretransformed=True, texcoords={u: uv for u in range(len(st["planes"]))})
+        display[float(e)] = np.asarray(dev.target.values, dtype=np.float64)[..., :3].copy()
+        setups[float(e)] = st
+    return TechniqueResult(
+        display=display, passes=len(exposures), fetches_per_pixel=2.0,
+        bytes_per_texel=4.0 * len(tex), profile=str(precision),
+        notes=(f"RECONSTRUCTION: {len(tex)} clamped gamma-{GAMMA} planes, ratio {PLANE_RATIO}; "
+               "two resident per exposure"),
+        name=NAME, extra={"setups": setups, "planes": len(tex)})
+
+
+def ideal(scene, *, exposures=EXPOSURES, size=(256, 128)):
+    """Float64: d = clamp(e·v)^(1/γ) of the scene bilinearly resampled (in linear space) at the
+    pixel centres — the exposed panorama on a gamma-2.2 display."""
+    from retrogpu.analysis.filters import bilinear, pixel_centres
+    from retrogpu.analysis.result import TechniqueResult
+
+    w, h = int(size[0]), int(size[1])
+    u, v = pixel_centres(w, h)
+    s = bilinear(np.asarray(scene, dtype=np.float64)[..., :3], u, v)
+    display = {float(e): np.clip(e * s, 0.0, 1.0) ** (1.0 / GAMMA) for e in exposures}
+    return TechniqueResult(display=display, passes=0, profile="float64", name=NAME,
+                           notes="exposed radiance, exact gamma")

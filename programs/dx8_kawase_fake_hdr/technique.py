@@ -1,0 +1,179 @@
+"""Masaki Kawase's fake HDR (DX8, ps_1_1; talk slide 19): iterated 4-tap bloom and a lerp.
+
+Passes (all through `retrogpu.Device`):
+
+1. copy: the 8-bit frame (the scene at the exposure, stored A8R8G8B8: the LDR picture a DX8 game
+   renders) is drawn into the W×H target with one bilinear tap (``copy.psh``).
+2. blur, k in ``KAWASE_PASSES`` (at most 8, slide 19): ``kawase_blur.psh`` takes four bilinear taps
+   at (±(k+½), ±(k+½)) texels, weight ¼ each (spec hdr-techniques §3), ping-pong between two
+   targets (each pass reads the previous target as a texture).
+3. final: ``kawase_final.psh`` lerps the original and the blurred image with weight ``LERP``.
+
+Reconstructed (spec §3 / §11: "exact lerp weights: not found"): ``LERP = 0.5`` and the pass
+sequence (0, 1, 2, 2, 3), the one said to match a 35×35 Gaussian. The per-axis variance of a pass
+is (k² + (k+1)²)/2, so (0, 1, 2, 2, 3) gives 28.5 px².
+
+The RGBE8 variant of the demo is not implemented (see README.md).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+NAME = "dx8_kawase_fake_hdr"
+TITLE = "Kawase's fake HDR: iterated 4-tap bloom and lerp (DX8, ps_1_1)"
+PROFILE = "nv20"
+EXPOSURES = (1.0, 0.25, 0.0625)
+
+HERE = Path(__file__).resolve().parent
+
+#: Spec §3 [S]: the common 5-pass sequence, claimed ≈ a 35×35 Gaussian.
+KAWASE_PASSES = (0, 1, 2, 2, 3)
+#: Slide 19: "Blur filters up to 8 passes".
+MAX_PASSES = 8
+#: Unverified (spec §11, not found): weight of the blurred image in the final lerp.
+LERP = 0.5
+FRAME_FORMAT = "A8R8G8B8"
+
+
+def listing(name: str) -> str:
+    """The text of one of this technique's listings."""
+    return (HERE / name).read_text()
+
+
+def pass_variance(k: int) -> float:
+    """Per-axis variance of one pass, (k² + (k+1)²)/2 px² (spec §3, derived)."""
+    return (k * k + (k + 1) * (k + 1)) / 2.0
+
+
+def _check_passes(ks):
+    from retrogpu import Error
+    ks = tuple(int(k) for k in ks)
+    if not 1 <= len(ks) <= MAX_PASSES:
+        raise Error(f"Kawase blur takes 1..{MAX_PASSES} passes (slide 19), got {len(ks)}")
+    if any(k < 0 for k in ks):
+        raise Error(f"pass offsets k must be >= 0, got {ks}")
+    return ks
+
+
+def _full_quad(w, h):
+    """A full-target quad in pretransformed screen space, shifted by −½ pixel so that pixel
+    centres sample texel centres (D3D9 "Directly Mapping Texels to Pixels"); strip order TL, BL,
+    TR, BR with texcoords 0..1 (t down)."""
+    x0, y0, x1, y1 = -0.5, -0.5, w - 0.5, h - 0.5
+    pos = [(x0, y0, 0.0, 1.0), (x0, y1, 0.0, 1.0), (x1, y0, 0.0, 1.0), (x1, y1, 0.0, 1.0)]
+    return pos, [(0.0, 0.0), (0.0, 1.0), (1.0, 0.0), (1.0, 1.0)]
+
+
+def _texture_of(dev, fmt):
+    import retrogpu as rg
+    return rg.Texture.from_array(np.asarray(dev.target.values, dtype=np.float32)[..., :4], format=fmt)
+
+
+def blur_passes(dev, source, ks, *, target_format):
+    """Draw the blur passes ``ks`` starting from texture ``source`` on ``dev``; returns the last
+    target as a texture of ``target_format`` (the ping-pong: each pass reads the previous one)."""
+    import retrogpu as rg
+    ks = _check_passes(ks)
+    w, h = dev.target.width, dev.target.height
+    pos, uv = _full_quad(w, h)
+    prog = rg.shader(listing("kawase_blur.psh"))
+    dev.set_pixel_shader(prog)
+    tex = source
+    for k in ks:
+        a = k + 0.5
+        offs = ((-a, -a), (a, -a), (-a, a), (a, a))
+        for stage in range(4):
+            dev.set_texture(stage, tex)
+            dev.set_sampler(stage, filter="linear", address="clamp")
+        tcs = {stage: [(u + dx / w, v + dy / h) for (u, v) in uv] for stage, (dx, dy) in enumerate(offs)}
+        dev.clear((0.0, 0.0, 0.0, 0.0))
+        dev.draw_quad(positions=pos, pretransformed=True, texcoords=tcs)
+        tex = _texture_of(dev, target_format)
+    return tex
+
+
+def _frame(scene, exposure):
+    import retrogpu as rg
+    s = np.asarray(scene, dtype=np.float64)[..., :3]
+    rgba = np.concatenate([s * exposure, np.ones(s.shape[:2] + (1,))], axis=-1)
+    # The LDR frame: the format clamps to [0, 1] and rounds to 8 bits.
+    return rg.Texture.from_array(rgba, format=FRAME_FORMAT)
+
+
+def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), executor="fast",
+        passes=KAWASE_PASSES, lerp=LERP, target_format=None):
+    """Fake HDR of ``scene`` at each exposure through the emulated device.
+
+    ``target_format`` defaults to ``A8R8G8B8`` (the DX8 path); ``A32B32G32R32F`` under a DX9
+    profile gives the FP32 reference path.
+    """
+    import retrogpu as rg
+    from retrogpu.analysis.result import TechniqueResult
+
+    ks = _check_passes(passes)
+    fmt = target_format or "A8R8G8B8"
+    w, h = int(size[0]), int(size[1])
+    pos, uv = _full_quad(w, h)
+    copy = rg.shader(listing("copy.psh"))
+    final = rg.shader(listing("kawase_final.psh"))
+    dev = rg.Device(w, h, precision=precision, executor=executor)
+    dev.set_render_target(format=fmt)
+    display, hdr = {}, {}
+    for e in exposures:
+        dev.set_pixel_shader(copy)
+        dev.set_texture(0, _frame(scene, e))
+        dev.set_sampler(0, filter="linear", address="clamp")
+        dev.clear((0.0, 0.0, 0.0, 1.0))
+        dev.draw_quad(positions=pos, pretransformed=True, texcoords={0: uv})
+        original = _texture_of(dev, fmt)
+        blurred = blur_passes(dev, original, ks, target_format=fmt)
+        dev.set_pixel_shader(final)
+        dev.set_constant(0, (lerp, lerp, lerp, lerp))
+        for stage, t in ((0, original), (1, blurred)):
+            dev.set_texture(stage, t)
+            dev.set_sampler(stage, filter="point", address="clamp")
+        dev.clear((0.0, 0.0, 0.0, 1.0))
+        dev.draw_quad(positions=pos, pretransformed=True, texcoords={0: uv, 1: uv})
+        img = np.asarray(dev.target.values, dtype=np.float64)
+        display[float(e)] = np.clip(img[..., :3], 0.0, 1.0)
+        hdr[f"bloom_{e:g}"] = np.asarray(blurred.values, dtype=np.float32)[0] if blurred.values.ndim == 4 \
+            else np.asarray(blurred.values, dtype=np.float32)
+    return TechniqueResult(
+        display=display, hdr=hdr, passes=len(ks) + 2, fetches_per_pixel=1 + 4 * len(ks) + 2,
+        bytes_per_texel=4.0 if fmt == "A8R8G8B8" else 16.0, profile=str(precision),
+        notes=f"passes {ks}, lerp {lerp} (reconstructed), target {fmt}", name=NAME,
+        extra={"passes": ks, "variance": sum(pass_variance(k) for k in ks)})
+
+
+# ---------------------------------------------------------------- float64 ideal
+
+def ideal_blur(img, ks):
+    """The blur passes in float64: ¼ Σ of bilinear taps at (±(k+½), ±(k+½)) texels, clamp."""
+    from retrogpu.analysis.filters import bilinear, pixel_centres
+    a = np.asarray(img, dtype=np.float64)
+    h, w = a.shape[:2]
+    u, v = pixel_centres(w, h)
+    for k in _check_passes(ks):
+        o = k + 0.5
+        a = 0.25 * sum(bilinear(a, u + sx * o / w, v + sy * o / h) for sx in (-1, 1) for sy in (-1, 1))
+    return a
+
+
+def ideal(scene, *, exposures=EXPOSURES, size=(256, 128), passes=KAWASE_PASSES, lerp=LERP):
+    """Float64 of the same formulas on the unquantized frame clamp(e·v)."""
+    from retrogpu.analysis.filters import bilinear, pixel_centres
+    from retrogpu.analysis.result import TechniqueResult
+
+    w, h = int(size[0]), int(size[1])
+    s = np.asarray(scene, dtype=np.float64)[..., :3]
+    u, v = pixel_centres(w, h)
+    display = {}
+    for e in exposures:
+        frame = bilinear(np.clip(s * e, 0.0, 1.0), u, v)
+        blurred = ideal_blur(frame, passes)
+        display[float(e)] = np.clip((1.0 - lerp) * frame + lerp * blurred, 0.0, 1.0)
+    return TechniqueResult(display=display, passes=0, profile="float64", name=NAME,
+                           notes="float64 frame, exact bilinear taps and lerp")
