@@ -1,0 +1,75 @@
+"""OpenEXR files through the ``OpenEXR`` package (3.x ``OpenEXR.File`` API), half and float.
+
+Reading returns float32 ``H x W x C`` (half values widen exactly) with channels R, G, B(, A) when
+present, else the file's channels in sorted name order. Writing stores float16 arrays as HALF and
+everything else as FLOAT, ZIP-compressed (lossless), channels R, G, B(, A) or Y.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ImageFileError
+from ._atomic import atomic_write
+
+__all__ = ["read_exr", "write_exr"]
+
+
+def _openexr(path):
+    try:
+        import OpenEXR
+    except ImportError as exc:  # pragma: no cover - a hard dependency
+        raise ImageFileError(path, f"the OpenEXR package is needed for .exr files ({exc})") from None
+    return OpenEXR
+
+
+def read_exr(path, dtype=np.float32):
+    """Read an EXR file into ``H x W x C`` floats (``dtype=None`` keeps half as float16).
+
+    Raises
+    ------
+    ImageFileError
+        If the file cannot be opened or decoded, or has mixed subsampled channels.
+    """
+    OpenEXR = _openexr(path)
+    try:
+        with OpenEXR.File(str(path), separate_channels=True) as f:
+            chans = {k: np.array(v.pixels) for k, v in f.channels().items()}
+    except ImageFileError:
+        raise
+    except Exception as exc:
+        raise ImageFileError(path, f"cannot read OpenEXR data: {exc}") from None
+    if not chans:
+        raise ImageFileError(path, "EXR file has no channels")
+    order = [c for c in ("R", "G", "B", "A") if c in chans]
+    if not order:
+        order = sorted(chans)
+    shapes = {chans[c].shape for c in order}
+    if len(shapes) != 1 or len(next(iter(shapes))) != 2:
+        raise ImageFileError(path, f"EXR channels have different shapes {sorted(shapes)}")
+    arr = np.stack([chans[c] for c in order], axis=-1)
+    return arr if dtype is None else arr.astype(dtype)
+
+
+def write_exr(path, array, overwrite=False):
+    """Write ``H x W x {1,3,4}`` floats to an EXR file atomically (float16 -> HALF, else FLOAT)."""
+    OpenEXR = _openexr(path)
+    a = np.asarray(array)
+    if a.ndim == 2:
+        a = a[..., None]
+    if a.ndim != 3 or a.shape[-1] not in (1, 3, 4) or a.shape[0] < 1 or a.shape[1] < 1:
+        raise ImageFileError(path, f"an EXR image must be H x W x 1, 3 or 4, got shape {np.shape(array)}")
+    if a.dtype.kind not in "fiu":
+        raise ImageFileError(path, f"EXR pixels must be numbers, got dtype {a.dtype}")
+    a = a.astype(np.float16 if a.dtype == np.float16 else np.float32)
+    names = {1: ["Y"], 3: ["R", "G", "B"], 4: ["R", "G", "B", "A"]}[a.shape[-1]]
+    channels = {n: np.ascontiguousarray(a[..., i]) for i, n in enumerate(names)}
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+
+    def writer(tmp):
+        try:
+            OpenEXR.File(header, channels).write(tmp)
+        except Exception as exc:
+            raise ImageFileError(path, f"OpenEXR could not write: {exc}") from None
+
+    return atomic_write(path, writer, overwrite)
