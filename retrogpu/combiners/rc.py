@@ -331,7 +331,9 @@ class _Parser(Cursor):
         legal = {("dot", "dot"), ("dot", "mul"), ("mul", "dot"), ("dot",), ("mul", "mul"),
                  ("mul", "mul", "mux"), ("mul", "mul", "sum"), ("mul",)}
         if kinds not in legal:
-            bad = toks[0] if not ops else toks[-1]
+            if not ops:
+                self.error(f"empty {which} portion", t)
+            bad = toks[-1]
             for i, k in enumerate(kinds):
                 if k in ("mux", "sum") and i != 2:
                     bad = toks[i]
@@ -339,8 +341,6 @@ class _Parser(Cursor):
                 if k in ("mux", "sum") and "dot" in kinds:
                     bad = toks[i]
                     break
-            if not ops:
-                self.error(f"empty {which} portion", t)
             if len(ops) > 3:
                 self.error("a portion has at most three statements (AB, CD, mux/sum)", toks[3])
             self.error("mux()/sum() must be the third statement, after two products (a*b), "
