@@ -180,7 +180,7 @@ class FloatFormat(Format):
     def _quantize_array(self, arr: np.ndarray) -> np.ndarray:
         """The numpy reference rounding of a float32/float64 array (same dtype out)."""
         with np.errstate(invalid="ignore", over="ignore"):
-            res = self._round_finite(arr.astype(np.float64)).astype(arr.dtype)
+            res = np.asarray(self._round_finite(arr.astype(np.float64))).astype(arr.dtype)
         nan, bits = self._nan_bits(arr)
         if nan.any():
             res.view(bits.dtype)[nan] = bits[nan]
@@ -273,7 +273,7 @@ class FloatFormat(Format):
         sub_v = np.ldexp(manf.astype(np.float64), self.emin - m) if self.denormals else np.zeros(c.shape)
         v = np.where(expf == 0, sub_v, normal_v)
         v = np.where((expf == top) & (manf == 0), np.inf, v)
-        v = np.copysign(v, np.where(sign == 1, -1.0, 1.0))
+        v = np.array(np.copysign(v, np.where(sign == 1, -1.0, 1.0)), dtype=np.float64)
         nan = (expf == top) & (manf != 0)
         if nan.any():
             u = v.view(np.uint64)
