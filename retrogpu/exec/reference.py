@@ -18,6 +18,8 @@ profile); rcp/rsq/log of 0 give the instruction's ``at_zero``.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..ir.ops import Op, SrcMod
@@ -52,6 +54,37 @@ def apply_mod(mod: SrcMod, x: np.ndarray) -> np.ndarray:
     if mod is SrcMod.SAT:
         return _sat(x)
     raise NotImplementedError(f"source modifier {mod}")  # pragma: no cover - enum is closed
+
+
+def _log2(x):
+    if x != x or x < 0:
+        return math.nan
+    if x == math.inf:
+        return math.inf
+    return math.log2(x)
+
+
+def _pow(a, b):
+    try:
+        return a ** b
+    except (OverflowError, ZeroDivisionError):
+        return math.inf
+
+
+def _cos(x):
+    return math.cos(x) if math.isfinite(x) else math.nan
+
+
+def _sin(x):
+    return math.sin(x) if math.isfinite(x) else math.nan
+
+
+def _libm(f, *arrays):
+    """Apply a C-library function elementwise. numpy's own SIMD log2/power differ from libm in
+    the last bit; the numba executor calls libm, so the oracle does too."""
+    flat = [np.asarray(a, dtype=np.float64).ravel() for a in arrays]
+    out = np.fromiter((f(*v) for v in zip(*flat)), dtype=np.float64, count=flat[0].size)
+    return out.reshape(np.shape(arrays[0]))
 
 
 def _prod(a, b, zmul):
@@ -164,11 +197,11 @@ class _Machine:
                 elif op is Op.RSQ:
                     d = np.where(x == 0.0, z, 1.0 / np.sqrt(np.abs(x)))
                 elif op is Op.LOG:
-                    d = np.where(x == 0.0, z, np.log2(np.where(x == 0.0, 1.0, np.abs(x))))
+                    d = np.where(x == 0.0, z, _libm(_log2, np.where(x == 0.0, 1.0, np.abs(x))))
                 elif op is Op.EXP:
-                    d = np.power(2.0, x)
+                    d = _libm(_pow, np.full_like(x, 2.0), x)
                 else:
-                    d = np.power(np.abs(x), s[1][:, 0])
+                    d = _libm(_pow, np.abs(x), s[1][:, 0])
             return np.repeat(d[:, None], 4, axis=1)
         if op is Op.NRM:
             a = s[0]
@@ -178,8 +211,8 @@ class _Machine:
             return a * k[:, None]
         if op is Op.SINCOS:
             old = self.read_reg(ins.dst.reg).copy()
-            old[:, 0] = np.cos(s[0][:, 0])
-            old[:, 1] = np.sin(s[0][:, 0])
+            old[:, 0] = _libm(_cos, s[0][:, 0])
+            old[:, 1] = _libm(_sin, s[0][:, 0])
             return old
         if op is Op.CRS:
             a, b = s

@@ -1,0 +1,201 @@
+"""The numba executor: a tile interpreter compiled once and cached on disk.
+
+The program is **data**: `encode` turns an assigned `Program` into integer arrays (opcode,
+register slots, swizzles, modifiers, write masks, format indices) plus float parameters, and one
+``@njit(parallel=True, cache=True)`` kernel interprets it. A shader never seen before therefore
+costs no compile. Registers are per-tile arrays ``R[slot, channel, pixel]`` of a tile of
+``TILE`` pixels (a multiple of the 2x2 quad, so LOD differences stay inside a tile); each
+instruction runs as a tight loop over the tile; tiles run in parallel (``prange``).
+
+Every value is float64 and every write rounds through `retrogpu.formats.kernels.quantize_scalar`;
+sampling goes through `retrogpu.texture.fast.sample_one`. The semantics are those of
+`retrogpu.exec.reference` (same float64 operations in the same order), which the tests check bit
+for bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..ir.ops import Op, SrcMod
+from ..ir.program import CHANNELS, File, Program, Reg
+from .common import RunInputs, RunResult, constant_table, sampler_for, texture_for
+
+__all__ = ["run", "encode", "TILE"]
+
+#: Pixels per tile (a multiple of 4: whole quads).
+TILE = 256
+#: Instructions per bundle the kernel stages before committing.
+MAX_BUNDLE = 16
+
+OPS = list(Op)
+OPCODE = {op: i for i, op in enumerate(OPS)}
+MODCODE = {m: i + 1 for i, m in enumerate(SrcMod)}
+_IDX = {c: i for i, c in enumerate(CHANNELS)}
+
+# code[] columns
+C_OP, C_DST, C_MASK, C_SHIFT, C_SAT, C_FMT, C_END, C_NSRC, C_SMP, C_PROJ, C_BIAS, C_ZMUL, C_KILL, C_KSLOT = range(14)
+C_SRC = 14                 # per source: slot, 4 swizzle, nmods, 4 mods
+SRC_W = 10
+N_COLS = C_SRC + 3 * SRC_W
+# fparam[] columns
+F_BIAS, F_ATZERO, F_SCALE = range(3)
+
+_PROJECT = {"none": 0, "state": -1, "w": 4, "z": 3}
+
+_kernel = None
+
+
+def encode(program: Program, inputs: RunInputs):
+    """The program and its inputs as arrays for the kernel (see the module docstring).
+
+    Returns a dict of numpy arrays; slots are laid out as [per-pixel attributes, uniforms,
+    writable registers].
+    """
+    attr_regs = sorted({s.reg for i in program.instrs for s in i.srcs
+                        if s.reg.file in (File.INPUT, File.TEXCOORD)})
+    uni_regs = sorted({s.reg for i in program.instrs for s in i.srcs
+                       if s.reg.file in (File.CONST, File.LITERAL, File.STATE)})
+    w_regs = set()
+    for ins in program.instrs:
+        if ins.dst is not None:
+            w_regs.add(ins.dst.reg)
+        for s in ins.srcs:
+            if s.reg.file.writable:
+                w_regs.add(s.reg)
+    w_regs |= set(program.outputs)
+    if program.depth_output:
+        w_regs.add(Reg(File.DEPTHOUT, 0))
+    w_regs = sorted(w_regs)
+    slots = {}
+    for r in attr_regs + uni_regs + w_regs:
+        slots[r] = len(slots)
+    n = inputs.n
+    attrs = np.empty((len(attr_regs), n, 4), dtype=np.float64)
+    for k, r in enumerate(attr_regs):
+        attrs[k] = inputs.attribute(r)
+    consts = constant_table(program, inputs.constants)
+    uni = np.zeros((len(uni_regs), 4), dtype=np.float64)
+    for k, r in enumerate(uni_regs):
+        if r.file is File.CONST:
+            uni[k] = consts[r.index] if r.index < len(consts) else 0.0
+        elif r.file is File.LITERAL:
+            uni[k] = program.literals[r.index]
+        else:
+            uni[k] = inputs.state[r.index]
+
+    fmts: list = []
+    samplers = sorted({i.attr("sampler", 0) for i in program.instrs if i.op is Op.TEXLD})
+    smp_index = {s: k for k, s in enumerate(samplers)}
+    instrs = program.instrs
+    code = np.zeros((max(len(instrs), 1), N_COLS), dtype=np.int64)
+    fpar = np.zeros((max(len(instrs), 1), 3), dtype=np.float64)
+    k = 0
+    for bundle in program.bundles:
+        if len(bundle) > MAX_BUNDLE:
+            raise ValueError(f"bundle of {len(bundle)} instructions exceeds {MAX_BUNDLE}")
+        for j, ins in enumerate(bundle):
+            row = code[k]
+            row[C_OP] = OPCODE[ins.op]
+            d = ins.dst
+            if d is not None:
+                row[C_DST] = slots[d.reg]
+                row[C_MASK] = sum(1 << _IDX[c] for c in d.mask)
+                row[C_SHIFT] = d.shift
+                row[C_SAT] = int(d.sat)
+                if d.fmt not in fmts:
+                    fmts.append(d.fmt)
+                row[C_FMT] = fmts.index(d.fmt)
+                fpar[k, F_BIAS] = d.bias
+                fpar[k, F_SCALE] = 2.0 ** d.shift
+            else:
+                row[C_DST] = -1
+                row[C_FMT] = -1
+            row[C_END] = int(j == len(bundle) - 1)
+            row[C_NSRC] = len(ins.srcs)
+            for si, s in enumerate(ins.srcs):
+                base = C_SRC + si * SRC_W
+                row[base] = slots[s.reg]
+                for c in range(4):
+                    row[base + 1 + c] = _IDX[s.swizzle[c]]
+                row[base + 5] = len(s.mods)
+                if len(s.mods) > 4:
+                    raise ValueError("more than 4 source modifiers")
+                for mi, m in enumerate(s.mods):
+                    row[base + 6 + mi] = MODCODE[m]
+            if ins.op is Op.TEXLD:
+                smp = ins.attr("sampler", 0)
+                row[C_SMP] = smp_index[smp]
+                p = _PROJECT[ins.attr("project", "none")]
+                if p == -1:
+                    p = int(inputs.projected.get(smp, 0) or 0)
+                row[C_PROJ] = p
+                row[C_BIAS] = int(bool(ins.attr("bias", False)))
+            row[C_ZMUL] = int(bool(ins.attr("zmul", False)))
+            if ins.op is Op.TEXKILL:
+                row[C_KILL] = sum(1 << _IDX[c] for c in ins.attr("comps", "xyz"))
+            if ins.dst is not None and ins.op in (Op.SINCOS, Op.CRS):
+                row[C_KSLOT] = 1
+            fpar[k, F_ATZERO] = float(ins.attr("at_zero", np.inf) if ins.op in (Op.RCP, Op.RSQ, Op.LOG, Op.NRM)
+                                      else 0.0)
+            k += 1
+    rows = np.zeros((max(len(fmts), 1), len(fmts[0].kernel_row()) if fmts else 1), dtype=np.float64)
+    for i, f in enumerate(fmts):
+        rows[i] = f.kernel_row()
+
+    # textures: concatenated packed data, per-sampler offsets
+    datas, metas, srows = [], [], []
+    toff = np.zeros(len(samplers) + 1, dtype=np.int64)
+    moff = np.zeros(len(samplers) + 1, dtype=np.int64)
+    tsize = np.zeros((max(len(samplers), 1), 3), dtype=np.float64)
+    for i, s in enumerate(samplers):
+        tex = texture_for(inputs, s)
+        st = sampler_for(inputs, s)
+        data, meta = tex.packed()
+        datas.append(data)
+        metas.append(meta)
+        srows.append(st.row())
+        toff[i + 1] = toff[i] + data.size
+        moff[i + 1] = moff[i] + meta.size
+        mipped = tex.num_levels > 1 and st.mip != "none"
+        tsize[i] = (tex.width, tex.height, 1.0 if mipped else 0.0)
+    tdata = np.concatenate(datas) if datas else np.zeros(1)
+    tmeta = np.concatenate(metas) if metas else np.zeros(1, dtype=np.int64)
+    srow = np.array(srows, dtype=np.float64) if srows else np.zeros((1, 11))
+    out_slots = np.array([slots[r] for r in program.outputs], dtype=np.int64)
+    depth_slot = slots[Reg(File.DEPTHOUT, 0)] if program.depth_output else -1
+    return dict(code=code[:k] if k else code[:0], fpar=fpar[:k] if k else fpar[:0], rows=rows,
+                attrs=attrs, uni=uni, n_slots=len(slots), n_attr=len(attr_regs), n_uni=len(uni_regs),
+                tdata=tdata, tmeta=tmeta, toff=toff, moff=moff, srow=srow, tsize=tsize,
+                out_slots=out_slots, depth_slot=depth_slot)
+
+
+def _get_kernel():
+    global _kernel
+    if _kernel is None:
+        from ._fast_kernel import interpret
+        _kernel = interpret
+    return _kernel
+
+
+def _threads() -> int:
+    import numba
+    return int(numba.get_num_threads())
+
+
+def run(program: Program, inputs: RunInputs, exact: bool = False) -> RunResult:
+    """Run an assigned program (same arguments and bits as `retrogpu.exec.reference.run`)."""
+    n = inputs.n
+    if n % 4:
+        raise ValueError("pixel count must be a multiple of 4 (quad order)")
+    e = encode(program, inputs)
+    kern = _get_kernel()
+    nout = len(e["out_slots"])
+    out = np.zeros((max(nout, 1), n, 4), dtype=np.float64)
+    alive = np.ones(n, dtype=np.uint8)
+    depth = np.zeros(n, dtype=np.float64)
+    kern(e["code"], e["fpar"], e["rows"], e["attrs"], e["uni"], e["n_slots"], e["n_attr"], e["n_uni"],
+         e["tdata"], e["tmeta"], e["toff"], e["moff"], e["srow"], e["tsize"], e["out_slots"],
+         e["depth_slot"], bool(exact), TILE, _threads(), out, alive, depth)
+    return RunResult([out[i] for i in range(nout)], alive.astype(bool),
+                     depth if program.depth_output else None, None)
