@@ -1,0 +1,105 @@
+"""Host-code helpers for techniques: full-screen passes through `retrogpu.Device`, with counting.
+
+A technique's ``run`` creates one `Host`, draws its passes with `Host.draw` (every pixel computed
+by the Device's executor), and reads the totals (`passes`, `fetches_per_pixel`) for its
+`TechniqueResult`. Listings are assembled once per process (`listing`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import Error
+
+#: A full-screen quad in clip space, triangle-strip order, and texture coordinates that map texel
+#: centres to pixel centres under the D3D9 rule (clip −1 is the display's edge, screen −0.5).
+QUAD = [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)]
+QUAD_UV = [(0.0, 1.0), (0.0, 0.0), (1.0, 1.0), (1.0, 0.0)]
+
+_LISTINGS: dict = {}
+
+
+def listing(folder, filename: str):
+    """Assemble ``folder/filename`` with `retrogpu.shader` (cached by path and file contents)."""
+    from .. import shader
+    path = Path(folder) / filename
+    text = path.read_text()
+    key = (str(path), text)
+    prog = _LISTINGS.get(key)
+    if prog is None:
+        prog = shader(text)
+        _LISTINGS[key] = prog
+    return prog
+
+
+def texture_of(target):
+    """A render target's contents as a `retrogpu.Texture` (its stored codes, its format)."""
+    from ..texture import Texture
+    fmt = getattr(target.format, "name", target.format)
+    return Texture.from_texels(target.texels, format=fmt)
+
+
+def count_texld(program) -> int:
+    """Texture loads in a lowered program (the fetches per pixel of one pass)."""
+    return sum(1 for i in program.instrs if i.op.name == "TEXLD")
+
+
+class Host:
+    """Draws full-screen passes on one `retrogpu.Device` and counts passes and fetches.
+
+    Parameters
+    ----------
+    precision : str
+        Profile name; a profile that lacks what a listing needs raises `retrogpu.ProfileError`.
+    executor : {"fast", "reference"}
+    output_pixels : int
+        Pixels of the final image (fetches are reported per output pixel).
+    progress : callable(str) or None
+        Called after each pass with its label.
+    """
+
+    def __init__(self, precision: str, executor: str = "fast", output_pixels: int = 1, progress=None):
+        from .. import Device
+        self.device = Device(1, 1, precision=precision, executor=executor)
+        self.precision = precision
+        self.passes = 0
+        self.fetches = 0
+        self.output_pixels = max(1, int(output_pixels))
+        self.progress = progress
+
+    def draw(self, program, size, format: str, textures=None, samplers=None, constants=None,
+             label: str = "pass"):
+        """One full-screen pass into a new ``size`` = (w, h) target of ``format``; returns the target.
+
+        ``textures`` maps stage → `Texture` (or a render target, converted by `texture_of`);
+        ``samplers`` maps stage → keyword dict for `Device.set_sampler` (default point, clamp);
+        ``constants`` maps register → 4 floats (c#).
+        """
+        dev = self.device
+        w, h = int(size[0]), int(size[1])
+        if w < 1 or h < 1:
+            raise Error(f"{label}: render-target size {w}x{h} is empty")
+        target = dev.set_render_target(format=format, width=w, height=h)
+        for stage in range(16):
+            dev.set_texture(stage, None)
+        for stage, tex in (textures or {}).items():
+            if not hasattr(tex, "packed"):
+                tex = texture_of(tex)
+            dev.set_texture(stage, tex)
+            kw = dict(filter="point", address="clamp")
+            kw.update((samplers or {}).get(stage, {}))
+            dev.set_sampler(stage, **kw)
+        dev.set_pixel_shader(program)
+        for reg, value in (constants or {}).items():
+            dev.set_constant(reg, value)
+        dev.clear((0.0, 0.0, 0.0, 0.0))
+        dev.draw_quad(QUAD, texcoords={0: QUAD_UV})
+        self.passes += 1
+        self.fetches += count_texld(dev.prepared()) * w * h
+        if self.progress is not None:
+            self.progress(label)
+        return target
+
+    @property
+    def fetches_per_pixel(self) -> float:
+        return self.fetches / self.output_pixels
