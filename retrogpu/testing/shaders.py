@@ -1,0 +1,440 @@
+"""Hypothesis strategies for D3D8/D3D9 pixel shaders.
+
+``programs(version)`` draws **canonical assembly text** (a ``str``) of a valid program: it passes
+``retrogpu.shader`` (parse + validation) unchanged, and ``retrogpu.shader(text).to_text() ==
+text``. Programs are built for differential testing of executors:
+
+- arithmetic stays finite-ish: constants are ``def``-ed in [-1, 1] (ps_2_0: [-2, 2]) from a set
+  seeded with boundaries (0, +-1, 0.5, ties of 8-bit steps, -0.0), only bounded ops are used
+  unless ``transcendentals=True`` (ps_2_0 rcp/rsq/exp/log/pow/nrm/sincos), and every source is a
+  written temporary, a loaded texture register, ``v0``/``v1`` or a ``def``-ed constant;
+- textures are read only on samplers ``0 .. samplers-1`` (default 4) of the kinds in ``dims``
+  (default 2D only); ``textures=False`` gives pure arithmetic;
+- ``coissue=True`` (ps_1_x) adds ``+`` pairs; ``kill=True`` adds texkill; ``depth`` is never
+  written.
+"""
+
+from __future__ import annotations
+
+from hypothesis import strategies as st
+
+from ..asm.disasm import format_float
+
+_CONSTS = (0.0, -0.0, 1.0, -1.0, 0.5, -0.5, 0.25, 0.75, 128 / 255, 127 / 255, 1 / 255, 0.125,
+           -0.375, 0.3, 0.9999)
+_CONSTS_20 = _CONSTS + (2.0, -2.0, 1.5, 1e-3)
+
+
+def _norm_version(version):
+    if isinstance(version, str):
+        digits = [c for c in version if c.isdigit()]
+        return int(digits[0]), int(digits[1])
+    return tuple(version)
+
+
+def programs(version=(2, 0), *, textures: bool = True, samplers: int = 4, dims=("2d",),
+             transcendentals: bool = False, coissue: bool = True, kill: bool = False,
+             max_arith: int | None = None):
+    """Strategy of valid pixel-shader listings (canonical text) of ``version``.
+
+    Parameters
+    ----------
+    version : tuple or str
+        ``(1, 1)`` ... ``(2, 0)``, or ``"ps_1_4"`` style.
+    textures : bool
+        Emit texture instructions (on samplers ``0 .. samplers-1``).
+    samplers : int
+        Number of samplers that may be used (at most 4 for ps_1_1-1_3).
+    dims : tuple of str
+        ps_2_0 sampler kinds to declare (``"2d"``, ``"cube"``, ``"volume"``); ps_1_1-1_3 use
+        texm3x3tex/spec only when ``"cube"`` is in ``dims``.
+    transcendentals : bool
+        ps_2_0: also rcp, rsq, exp, log, pow, nrm, sincos.
+    coissue, kill : bool
+        ps_1_x co-issue pairs; texkill instructions.
+    max_arith : int, optional
+        Upper bound on arithmetic instructions (default 8 for ps_1_x, 12 for ps_2_0).
+    """
+    v = _norm_version(version)
+    if v not in ((1, 1), (1, 2), (1, 3), (1, 4), (2, 0)):
+        raise ValueError(f"unsupported version {version!r}")
+    opts = dict(textures=textures, samplers=max(0, min(samplers, 4 if v < (2, 0) else 16)),
+                dims=tuple(dims), trans=transcendentals, coissue=coissue, kill=kill,
+                max_arith=max_arith)
+    if v < (1, 4):
+        return _ps11(v, **opts)
+    if v == (1, 4):
+        return _ps14(**opts)
+    return _ps20(**opts)
+
+
+def _sw(sw):
+    if sw == "xyzw":
+        return ""
+    while len(sw) > 1 and sw[-1] == sw[-2]:
+        sw = sw[:-1]
+    return "." + sw
+
+
+def _mask(m):
+    return "" if m == "xyzw" else "." + m
+
+
+def _src(name, sw="xyzw", mod=""):
+    neg = mod == "neg" or mod.endswith("_neg")
+    base = mod[:-4] if mod.endswith("_neg") else ("" if mod == "neg" else mod)
+    t = ("1-" + name) if base == "comp" else (name + ("_" + base if base else ""))
+    return ("-" if neg else "") + t + _sw(sw)
+
+
+def _defs(draw, count, values):
+    n = draw(st.integers(1, 3))
+    idx = sorted(draw(st.sets(st.integers(0, count - 1), min_size=n, max_size=n)))
+    lines = []
+    for i in idx:
+        vals = [format_float(draw(st.sampled_from(values))) for _ in range(4)]
+        lines.append(f"def c{i}, " + ", ".join(vals))
+    return lines, idx
+
+
+def _pick_sources(draw, n, pool, ports):
+    """n sources from pool [(file, name)], respecting distinct-register read ports per file."""
+    out, used = [], {}
+    for _ in range(n):
+        ok = [p for p in pool if p[1] in used.get(p[0], set()) or len(used.get(p[0], set())) < ports[p[0]]]
+        f, name = draw(st.sampled_from(ok))
+        used.setdefault(f, set()).add(name)
+        out.append((f, name))
+    return out
+
+
+_SUBSETS = ("x", "y", "z", "w", "xy", "xz", "xw", "yz", "yw", "zw", "xyz", "xyw", "xzw", "yzw", "xyzw")
+
+
+@st.composite
+def _ps11(draw, v, textures, samplers, dims, trans, coissue, kill, max_arith):
+    lines = [f"ps_{v[0]}_{v[1]}"]
+    dl, cidx = _defs(draw, 8, _CONSTS)
+    lines += dl
+    loaded = set()
+    if textures and samplers:
+        m = 0
+        while m < samplers:
+            choices = ["tex", "texcoord", "skip"]
+            if kill:
+                choices.append("texkill")
+            lower = sorted(n for n in loaded if n < m)
+            if lower:
+                choices += ["texbem", "texbeml", "texreg2ar", "texreg2gb"]
+                if v >= (1, 2):
+                    choices += ["texreg2rgb", "texdp3", "texdp3tex"]
+                if m + 1 < samplers:
+                    choices.append("texm3x2")
+                if m + 2 < samplers and (v >= (1, 2) or "cube" in dims):
+                    choices.append("texm3x3")
+            what = draw(st.sampled_from(choices))
+            if what == "skip":
+                m += 1
+                continue
+            if what in ("tex", "texcoord"):
+                lines.append(f"{what} t{m}")
+                loaded.add(m)
+                m += 1
+                continue
+            if what == "texkill":
+                lines.append(f"texkill t{m}")
+                m += 1
+                continue
+            n = draw(st.sampled_from(lower))
+            bx2_ok = what.startswith("texm") or (v >= (1, 2) and what in ("texreg2rgb", "texdp3", "texdp3tex"))
+            src = f"t{n}" + ("_bx2" if bx2_ok and draw(st.booleans()) else "")
+            if what == "texm3x2":
+                lines += [f"texm3x2pad t{m}, {src}", f"texm3x2tex t{m + 1}, {src}"]
+                loaded.add(m + 1)
+                m += 2
+            elif what == "texm3x3":
+                ends = (["texm3x3"] if v >= (1, 2) else []) + (
+                    ["texm3x3tex", "texm3x3spec", "texm3x3vspec"] if "cube" in dims else [])
+                end = draw(st.sampled_from(ends))
+                tail = f", c{cidx[0]}" if end == "texm3x3spec" else ""
+                lines += [f"texm3x3pad t{m}, {src}", f"texm3x3pad t{m + 1}, {src}",
+                          f"{end} t{m + 2}, {src}{tail}"]
+                loaded.add(m + 2)
+                m += 3
+            else:
+                lines.append(f"{what} t{m}, {src}")
+                loaded.add(m)
+                m += 1
+    ports = {"c": 2, "r": 2, "t": 3 if v >= (1, 2) else 2, "v": 2}
+    budget = 8 if max_arith is None else max(1, min(8, max_arith))
+    full, partial = set(), {}
+    base_pool = [("t", f"t{n}") for n in sorted(loaded)] + [("v", "v0"), ("v", "v1")] + \
+        [("c", f"c{i}") for i in cidx]
+    ops = ["mov", "add", "sub", "mul", "mad", "lrp", "dp3"] + (["dp4", "cmp"] if v >= (1, 2) else [])
+    nargs = {"mov": 1, "add": 2, "sub": 2, "mul": 2, "mad": 3, "lrp": 3, "dp3": 2, "dp4": 2,
+             "cmp": 3, "cnd": 3}
+
+    def cost(o):
+        return 2 if o in ("dp4", "cmp") else 1      # ps_1_2/1_3 [DOC]
+
+    n_arith = draw(st.integers(1, budget))
+    slots, cmps, first = 0, 0, True
+    while slots < n_arith:
+        pool = base_pool + [("r", f"r{i}") for i in sorted(full)]
+        avail = [o for o in ops + (["cnd"] if 0 in full else [])
+                 if slots + cost(o) <= budget and not (o == "cmp" and cmps >= 3)]
+        op = draw(st.sampled_from(avail))
+        dst = "r0" if first else draw(st.sampled_from(["r0", "r1"]))
+        if first or op == "dp4":
+            mask = "xyzw"
+        elif op == "dp3":
+            mask = draw(st.sampled_from(["xyzw", "xyz"]))
+        else:
+            mask = draw(st.sampled_from(["xyzw", "xyz", "w"]))
+        instrs = [(op, dst, mask)]
+        if coissue and mask == "xyz" and op != "cmp" and draw(st.booleans()):
+            instrs.append((draw(st.sampled_from(["mov", "add", "mul", "mad", "lrp", "sub"])),
+                           draw(st.sampled_from(["r0", "r1"])), "w"))
+        cmps += op == "cmp"
+        for j, (o, d, msk) in enumerate(instrs):
+            pool_o = [p for p in pool if p[1] != d] if o == "cmp" else pool
+            if o == "cnd":
+                picks = [("r", "r0")] + _pick_sources(draw, 2, pool_o, ports)
+            else:
+                picks = _pick_sources(draw, nargs[o], pool_o, ports)
+            srcs = []
+            for si, (f, name) in enumerate(picks):
+                if o == "cnd" and si == 0:
+                    srcs.append("r0.w")
+                    continue
+                sw = draw(st.sampled_from(["xyzw", "wwww"] + (["zzzz"] if msk == "w" else [])))
+                mod = "" if f == "c" else draw(st.sampled_from(
+                    ["", "", "neg", "bias", "bias_neg", "bx2", "bx2_neg", "comp"]))
+                srcs.append(_src(name, sw, mod))
+            shift = draw(st.sampled_from(["", "", "_x2", "_x4", "_d2"]))
+            sat = draw(st.sampled_from(["", "_sat"]))
+            lines.append(("+" if j else "") + o + shift + sat + f" {d}{_mask(msk)}, " + ", ".join(srcs))
+        slots += cost(op) if v < (1, 4) else 1
+        for _, d, msk in instrs:
+            part = partial.setdefault(d, set())
+            part.update(msk)
+            if part >= set("xyzw"):
+                full.add(int(d[1:]))
+        first = False
+    return "\n".join(lines) + "\n"
+
+
+@st.composite
+def _ps14(draw, textures, samplers, dims, trans, coissue, kill, max_arith):
+    lines = ["ps_1_4"]
+    dl, cidx = _defs(draw, 8, _CONSTS)
+    lines += dl
+    full, xyz = set(), set()          # temps fully written / with xyz written
+    partial = {}
+    use_phase = textures and samplers and draw(st.booleans())
+    budget = 8 if max_arith is None else min(8, max_arith)
+
+    def write(d, msk):
+        part = partial.setdefault(d, set())
+        part.update(msk)
+        if part >= set("xyz"):
+            xyz.add(d)
+        if part >= set("xyzw"):
+            full.add(d)
+
+    def tex_section(phase):
+        used = set()
+        n = draw(st.integers(0 if phase == 2 and full else 1, min(3, samplers))) if samplers else 0
+        for _ in range(n):
+            kinds = ["texld", "texcrd"] + (["texkill"] if kill and phase == 2 else [])
+            what = draw(st.sampled_from(kinds))
+            coord = f"t{draw(st.integers(0, 5))}"
+            if what == "texkill":
+                lines.append(f"texkill {coord}")
+                continue
+            if what == "texld":
+                free = [m for m in range(samplers) if m not in used]
+                if not free:
+                    continue
+                m = draw(st.sampled_from(free))
+                used.add(m)
+                if phase == 2 and xyz1 and draw(st.booleans()):
+                    coord = f"r{draw(st.sampled_from(sorted(xyz1)))}"
+                    sel = draw(st.sampled_from(["", ".xyz", "_dz", "_dz.xyz"]))
+                    lines.append(f"texld r{m}, {coord}{sel}")
+                else:
+                    sel = draw(st.sampled_from(["", ".xyz", ".xyw", "_dw.xyw"]))
+                    lines.append(f"texld r{m}, {coord}{sel}")
+                write(m, "xyzw")
+            else:
+                d = draw(st.sampled_from([k for k in range(6) if k not in used]))
+                used.add(d)
+                msk = draw(st.sampled_from(["xyzw", "xyz"]))
+                sel = draw(st.sampled_from(["", ".xyz", ".xyw", "_dw.xyw"]))
+                if sel == "_dw.xyw" and msk == "xyzw":
+                    msk = "xyz"
+                lines.append(f"texcrd r{d}{_mask(msk)}, {coord}{sel}")
+                write(d, msk)
+
+    def arith(phase, n):
+        ports = {"c": 2, "r": 3, "v": 2}
+        ops = ["mov", "add", "sub", "mul", "mad", "lrp", "dp3", "dp4", "cmp", "cnd"]
+        nargs = {"mov": 1, "add": 2, "sub": 2, "mul": 2, "mad": 3, "lrp": 3, "dp3": 2, "dp4": 2,
+                 "cmp": 3, "cnd": 3}
+        for k in range(n):
+            pool = [("r", f"r{i}") for i in sorted(full)] + [("c", f"c{i}") for i in cidx]
+            if phase == 2:
+                pool += [("v", "v0"), ("v", "v1")]
+            if not pool:
+                return
+            op = draw(st.sampled_from(ops))
+            if phase == 2 and 0 not in full and k == 0:
+                d, msk = 0, "xyzw"
+            else:
+                d = draw(st.integers(0, 5))
+                msk = draw(st.sampled_from(_SUBSETS))
+            pair = coissue and "w" not in msk and draw(st.booleans())
+            instrs = [(op, d, msk)]
+            if pair:
+                instrs.append((draw(st.sampled_from(["mov", "add", "mul", "mad"])),
+                               draw(st.integers(0, 5)), "w"))
+            for j, (o, dd, mm) in enumerate(instrs):
+                picks = _pick_sources(draw, nargs[o], pool, ports)
+                srcs = []
+                for f, name in picks:
+                    sw = draw(st.sampled_from(["xyzw", "xxxx", "yyyy", "zzzz", "wwww"]))
+                    mod = "" if f == "c" else draw(st.sampled_from(
+                        ["", "", "neg", "bias", "bx2", "bx2_neg", "comp", "x2", "x2_neg"]))
+                    srcs.append(_src(name, sw, mod))
+                shift = draw(st.sampled_from(["", "", "_x2", "_x4", "_x8", "_d2", "_d4", "_d8"]))
+                sat = draw(st.sampled_from(["", "_sat"]))
+                lines.append(("+" if j else "") + o + shift + sat + f" r{dd}{_mask(mm)}, " + ", ".join(srcs))
+            for _, dd, mm in instrs:
+                write(dd, mm)
+
+    xyz1 = set()
+    if use_phase:
+        tex_section(1)
+        arith(1, draw(st.integers(0, 3)))
+        lines.append("phase")
+        xyz1 = set(xyz)
+    if textures and samplers:
+        tex_section(2)
+    arith(2, draw(st.integers(1, max(1, budget - 1))))
+    if 0 not in full:
+        lines.append("mov r0, " + (f"c{cidx[0]}" if not full else f"r{min(full)}"))
+    return "\n".join(lines) + "\n"
+
+
+@st.composite
+def _ps20(draw, textures, samplers, dims, trans, coissue, kill, max_arith):
+    lines = ["ps_2_0"]
+    ntc = draw(st.integers(0, 4)) if textures else draw(st.integers(0, 2))
+    tmasks = {}
+    for t in range(ntc):
+        m = draw(st.sampled_from(["xyzw", "xy", "xyz"]))
+        tmasks[t] = m
+        pp = draw(st.sampled_from(["", "_pp"]))
+        lines.append(f"dcl{pp} t{t}{_mask(m)}")
+    vs = draw(st.sampled_from([[], [0], [0, 1]]))
+    lines += [f"dcl v{i}" for i in vs]
+    sdims = {}
+    if textures and samplers:
+        for s in range(min(samplers, 4)):
+            if draw(st.booleans()) or s == 0:
+                sdims[s] = draw(st.sampled_from(list(dims)))
+                lines.append(f"dcl_{sdims[s]} s{s}")
+    c0 = draw(st.integers(0, 27))
+    cidx = list(range(c0, c0 + draw(st.integers(1, 4))))
+    for i in cidx:
+        vals = [format_float(draw(st.sampled_from(_CONSTS_20))) for _ in range(4)]
+        lines.append(f"def c{i}, " + ", ".join(vals))
+    full, partial, level = set(), {}, {}
+
+    def write(d, msk, lvl=0):
+        part = partial.setdefault(d, set())
+        part.update(msk)
+        level[d] = max(level.get(d, 0), lvl)
+        if part >= set("xyzw"):
+            full.add(d)
+
+    def need(t, chans):
+        return set(chans) <= set(tmasks[t])
+
+    if sdims and tmasks:
+        for _ in range(draw(st.integers(1, 4))):
+            s = draw(st.sampled_from(sorted(sdims)))
+            dim = sdims[s]
+            op = draw(st.sampled_from(["texld", "texld", "texldp", "texldb"]))
+            chans = ("xy" if dim == "2d" else "xyz") + ("" if op == "texld" else "w")
+            coords = [f"t{t}" for t in tmasks if need(t, chans)]
+            dep = [r for r in sorted(full) if max(2, level.get(r, 0) + 1) <= 3]
+            if dep and draw(st.booleans()):
+                r = draw(st.sampled_from(dep))
+                coord, lvl = f"r{r}", max(2, level.get(r, 0) + 1)
+            elif coords:
+                coord, lvl = draw(st.sampled_from(coords)), 1
+            else:
+                continue
+            d = draw(st.sampled_from([k for k in range(12) if k not in partial]))
+            lines.append(f"{op}{draw(st.sampled_from(['', '_pp']))} r{d}, {coord}, s{s}")
+            write(d, "xyzw", lvl)
+            if kill and draw(st.booleans()):
+                lines.append(f"texkill r{d}")
+    ops = ["mov", "add", "sub", "mul", "mad", "lrp", "dp3", "dp4", "min", "max", "cmp", "frc",
+           "abs", "dp2add", "crs", "m3x3", "m4x4", "m3x2"]
+    if trans:
+        ops += ["rcp", "rsq", "exp", "log", "pow", "nrm", "sincos"]
+    nargs = {"mov": 1, "add": 2, "sub": 2, "mul": 2, "mad": 3, "lrp": 3, "dp3": 2, "dp4": 2,
+             "min": 2, "max": 2, "cmp": 3, "frc": 1, "abs": 1, "dp2add": 3, "crs": 2, "rcp": 1,
+             "rsq": 1, "exp": 1, "log": 1, "pow": 2, "nrm": 1}
+    n = draw(st.integers(1, 12 if max_arith is None else max(1, max_arith)))
+    sw20 = ["xyzw", "xxxx", "yyyy", "zzzz", "wwww", "yzxw", "zxyw", "wzyx"]
+    rep = ["xxxx", "yyyy", "zzzz", "wwww"]
+    ports = {"r": 3, "c": 2, "t": 1, "v": 1}
+    for k in range(n):
+        pool = [("r", f"r{i}") for i in sorted(full)] + [("c", f"c{i}") for i in cidx] + \
+            [("v", f"v{i}") for i in vs] + [("t", f"t{t}") for t, m in tmasks.items() if m == "xyzw"]
+        op = draw(st.sampled_from(ops))
+        d = 0 if not full else draw(st.integers(0, 11))
+        msk = "xyzw" if not full else draw(st.sampled_from(_SUBSETS))
+        rows = {"m3x2": 2, "m3x3": 3, "m4x4": 4}.get(op, 0)
+        vec = [p for p in pool if p[0] != "c" and p[1] != f"r{d}"]
+        if rows and len(cidx) >= rows and vec and (full or rows == 4):
+            f, name = draw(st.sampled_from(vec))
+            sw = draw(st.sampled_from(sw20))
+            neg = draw(st.sampled_from(["", "neg"]))
+            lines.append(f"{op} r{d}{_mask('xyzw'[:rows])}, {_src(name, sw, neg)}, c{cidx[0]}")
+            write(d, "xyzw"[:rows], level.get(int(name[1:]), 0) if f == "r" else 0)
+            continue
+        if op == "sincos" and full and len(cidx) >= 2 and vec:
+            f, name = draw(st.sampled_from(vec))
+            msk = draw(st.sampled_from(["x", "y", "xy"]))
+            lines.append(f"sincos r{d}{_mask(msk)}, {_src(name, draw(st.sampled_from(rep)))}, "
+                         f"c{cidx[0]}, c{cidx[1]}")
+            write(d, msk, level.get(int(name[1:]), 0) if f == "r" else 0)
+            continue
+        if rows or op == "sincos" or (op == "crs" and not full):
+            op = "mul"
+        if op == "crs":
+            msk = draw(st.sampled_from(["x", "y", "z", "xy", "xz", "yz", "xyz"]))
+        pool_o = [p for p in pool if not (op in ("crs", "nrm", "pow") and p[1] == f"r{d}")]
+        if not pool_o:
+            op, pool_o = "mov", pool
+        picks = _pick_sources(draw, nargs[op], pool_o, ports)
+        srcs = []
+        for si, (f, name) in enumerate(picks):
+            scalar = op in ("rcp", "rsq", "exp", "log", "pow") or (op == "dp2add" and si == 2)
+            sw = draw(st.sampled_from(rep if scalar else sw20))
+            srcs.append(_src(name, sw, draw(st.sampled_from(["", "", "neg"]))))
+        sat = "" if op == "frc" else draw(st.sampled_from(["", "_sat"]))
+        pp = draw(st.sampled_from(["", "_pp"]))
+        lines.append(f"{op}{sat}{pp} r{d}{_mask(msk)}, " + ", ".join(srcs))
+        lvl = max([level.get(int(nm[1:]), 0) for f, nm in picks if f == "r"] + [0])
+        write(d, msk, lvl)
+    if 0 not in full and not full:
+        lines.append(f"mov r0, c{cidx[0]}")
+        full.add(0)
+    r = 0 if 0 in full else min(full)
+    lines.append(f"mov oC0, r{r}")
+    return "\n".join(lines) + "\n"
