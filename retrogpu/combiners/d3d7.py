@@ -218,16 +218,18 @@ class _Stage:
             raise DeviceError(f"unhandled D3DTOP {op}")
         if len(terms) == 1:
             kind = "ab"
-        at = attrs(unit="product", stage=self.i)
-        for (x, y), reg in zip(terms, (ab, cd)):
-            self.products.append(Instr(Op.DP3 if dot else Op.MUL, Dst(reg, mask), (x, y), at,
-                                       note=f"stage {self.i} {op} {'AB' if reg is ab else 'CD'}"))
         d = Dst(dst, mask, shift, bias, sat=True)
         out_at = attrs(unit="alu", stage=self.i)
         if kind == "ab":
-            self.outputs.append(Instr(Op.MOV, d, (Src(ab),), out_at, note=f"stage {self.i} {op}"))
-        else:
-            self.outputs.append(Instr(Op.ADD, d, (Src(ab), Src(cd)), out_at, note=f"stage {self.i} {op}"))
+            # a single product is written straight to the stage result (one rounding)
+            x, y = terms[0]
+            self.outputs.append(Instr(Op.DP3 if dot else Op.MUL, d, (x, y), out_at, note=f"stage {self.i} {op}"))
+            return
+        at = attrs(unit="product", stage=self.i)
+        for (x, y), reg in zip(terms, (ab, cd)):
+            self.products.append(Instr(Op.MUL, Dst(reg, mask), (x, y), at,
+                                       note=f"stage {self.i} {op} {'AB' if reg is ab else 'CD'}"))
+        self.outputs.append(Instr(Op.ADD, d, (Src(ab), Src(cd)), out_at, note=f"stage {self.i} {op}"))
 
 
 def lower_stages(stages) -> Program:
@@ -288,14 +290,14 @@ def lower_stages(stages) -> Program:
         if "TEXTURE" in args or any(o in ("BLENDTEXTUREALPHA", "BLENDTEXTUREALPHAPM", "BUMPENVMAP",
                                              "BUMPENVMAPLUMINANCE") for o in ops):
             need_tex.add(i)
-        if "PREMODULATE" in ops and i + 1 < len(st):
+        if "PREMODULATE" in ops and i + 1 < MAX_STAGES:
             need_tex.add(i + 1)
     for j, i in bumped.items():
         if j < len(st):
             need_tex.add(i)
     prologue: list[Bundle] = []
     loads, samplers = [], []
-    tc = lambda i: Reg(File.TEXCOORD, st[i]["texcoordindex"])   # noqa: E731
+    tc = lambda i: Reg(File.TEXCOORD, st[i]["texcoordindex"] if i < len(st) else i)   # noqa: E731
     for i in sorted(need_tex):
         if i in bumped:
             continue

@@ -721,29 +721,31 @@ def _src(m: Mapped, portion: str, writes, local, b: Builder, final=False) -> Src
 
 
 def _lower_general(g: General, stage: int, local, writes, b: Builder):
+    """One general stage. AB/CD outputs are written straight from their product (one rounding,
+    bias and scale included); only a sum/mux reads AB and CD from SCRATCH (``unit="product"``,
+    rounded as the profile's ``combiner_product`` says). The products bundle writes only
+    SCRATCH, so every output in the second bundle still reads the stage's input register set."""
     products, outputs = [], []
     ab = b.scratch()
     cd = b.scratch()
     for p in g.portions:
         mask = "xyz" if p.which == "rgb" else "w"
-        bias, shift = BIAS_SCALE.get(p.bias_scale, (0.0, 0)) if p.bias_scale else (0.0, 0)
-        regs = []
+        bias, shift = BIAS_SCALE[p.bias_scale] if p.bias_scale else (0.0, 0)
+        ms = p.muxsum
+        need_scratch = ms is not None and ms.dst.name != "discard"
         for o, x in ((p.ab, ab), (p.cd, cd)):
             if o is None:
-                regs.append(None)
                 continue
             op = Op.DP3 if o.kind == "dot" else Op.MUL
-            products.append(Instr(op, Dst(x, mask), (_src(o.a, p.which, writes, local, b),
-                                                      _src(o.b, p.which, writes, local, b)),
-                                  attrs(unit="product", stage=stage),
-                                  note=f"stage {stage} {p.which} {'AB' if x is ab else 'CD'}"))
-            regs.append(x)
-        for o, x in ((p.ab, ab), (p.cd, cd)):
-            if o is not None and o.dst.name != "discard":
-                outputs.append(Instr(Op.MOV, Dst(_reg(o.dst.name, writes), mask, shift, bias), (Src(x),),
-                                     attrs(unit="alu", stage=stage), note=f"stage {stage} {p.which} output"))
-        ms = p.muxsum
-        if ms is not None and ms.dst.name != "discard":
+            srcs = (_src(o.a, p.which, writes, local, b), _src(o.b, p.which, writes, local, b))
+            part = "AB" if x is ab else "CD"
+            if need_scratch:
+                products.append(Instr(op, Dst(x, mask), srcs, attrs(unit="product", stage=stage),
+                                      note=f"stage {stage} {p.which} {part}"))
+            if o.dst.name != "discard":
+                outputs.append(Instr(op, Dst(_reg(o.dst.name, writes), mask, shift, bias), srcs,
+                                     attrs(unit="alu", stage=stage), note=f"stage {stage} {p.which} {part} output"))
+        if need_scratch:
             d = Dst(_reg(ms.dst.name, writes), mask, shift, bias)
             if ms.kind == "sum":
                 outputs.append(Instr(Op.ADD, d, (Src(ab), Src(cd)), attrs(unit="alu", stage=stage),
@@ -751,8 +753,7 @@ def _lower_general(g: General, stage: int, local, writes, b: Builder):
             else:
                 # Hardware: NV_register_combiners (Aug 2000 fix): spare0.a >= 0.5 selects CD.
                 outputs.append(Instr(Op.CNDGE, d, (Src(SPARE0, "wwww"), Src(cd), Src(ab)),
-                                     attrs(unit="alu", stage=stage),
-                                     note=f"stage {stage} {p.which} mux"))
+                                     attrs(unit="alu", stage=stage), note=f"stage {stage} {p.which} mux"))
     b.emit(products)
     b.emit(outputs)
 

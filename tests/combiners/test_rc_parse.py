@@ -55,15 +55,25 @@ def test_facade_dispatches_rc_text():
 
 
 def test_general_stage_is_products_then_outputs():
-    p = parse("!!RC1.0\n{ rgb { spare0 = col0 * col1; spare1 = tex0 * tex1; discard = sum(); }\n"
-              "  alpha { spare0 = col0.a * col1.a; } }\nout.rgb = spare0;")
+    p = parse("!!RC1.0\n{ rgb { discard = col0 * col1; spare1 = tex0 * tex1; spare0 = sum(); }\n"
+              "  alpha { discard = col0.a * col1.a; discard = one; spare1 = sum(); } }\nout.rgb = spare0;")
     stage = [b for b in p.bundles if any(i.attr("stage") == 0 for i in b)]
     assert len(stage) == 2
     prods, outs = stage
     assert {i.attr("unit") for i in prods} == {"product"}
     assert {i.dst.mask for i in prods} == {"xyz", "w"}      # rgb and alpha portions together
     assert {i.attr("unit") for i in outs} == {"alu"}
-    assert all(s.reg.file is File.SCRATCH for i in outs for s in i.srcs)
+    sums = [i for i in outs if i.op is Op.ADD]
+    assert len(sums) == 2 and all(s.reg.file is File.SCRATCH for i in sums for s in i.srcs)
+    # the CD output spare1.rgb is written straight from its product (one rounding)
+    assert [i.op for i in outs if i.op is not Op.ADD] == [Op.MUL]
+
+
+def test_stage_without_sum_is_one_bundle():
+    p = parse("!!RC1.0\n{ rgb { spare0 = col0 * col1; scale_by_four(); } alpha { spare0 = col0; } }\n"
+              "out.rgb = spare0;")
+    stage = [b for b in p.bundles if any(i.attr("stage") == 0 for i in b)]
+    assert len(stage) == 1 and len(stage[0]) == 2
 
 
 @pytest.mark.parametrize("text", [
