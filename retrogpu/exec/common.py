@@ -74,7 +74,7 @@ def constant_table(program: Program, api_constants) -> np.ndarray:
     api = np.asarray(api_constants if api_constants is not None else np.zeros((0, 4)), dtype=np.float64)
     if api.ndim != 2 or (api.size and api.shape[1] != 4):
         raise DeviceError(f"constants must have shape (K, 4), got {api.shape}")
-    used = [r.index for r in program.regs(File.CONST)] + [i for i, _ in program.constants]
+    used = list(program.regs(File.CONST)) + [i for i, _ in program.constants]
     k = max([api.shape[0] - 1] + used) + 1 if (used or api.size) else 0
     table = np.zeros((k, 4), dtype=np.float64)
     table[:api.shape[0]] = api

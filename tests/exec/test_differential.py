@@ -1,0 +1,61 @@
+"""The numba executor and the numpy reference agree bit for bit on generated programs and inputs,
+under every profile (CI: the suite's bounded example count; RETROGPU_LONG=1: the long campaign)."""
+
+import numpy as np
+from hypothesis import given, reject, strategies as st
+
+import retrogpu as rg
+from retrogpu.exec import fast, reference
+from retrogpu.formats.profiles import PROFILES
+from retrogpu.ir.assign import assign_formats
+from retrogpu.testing import programs
+from retrogpu.texture.sampler import SamplerState
+
+from exec_helpers import make_inputs, make_textures
+
+TEXTURES = make_textures(seed=3)
+SAMPLERS = {0: SamplerState(filter="linear", address_u="wrap", address_v="wrap"),
+            1: SamplerState(filter="point", address_u="clamp", address_v="mirror"),
+            2: SamplerState(filter="linear", address_u="border", address_v="clamp", border=(0.2, 0.4, 0.6, 0.8)),
+            3: SamplerState(filter="point")}
+
+
+def _bits(a):
+    return np.ascontiguousarray(a, dtype=np.float64).view(np.int64)
+
+
+def _same(program, inputs):
+    r = reference.run(program, inputs)
+    f = fast.run(program, inputs)
+    assert len(r.outputs) == len(f.outputs)
+    for a, b in zip(r.outputs, f.outputs):
+        bad = np.nonzero(_bits(a) != _bits(b))
+        assert bad[0].size == 0, f"pixel/channel {bad}: reference {a[bad]} fast {b[bad]}\n{program.dump()}"
+    assert np.array_equal(r.alive, f.alive)
+    re = reference.run(program, inputs, exact=True)
+    fe = fast.run(program, inputs, exact=True)
+    for a, b in zip(re.outputs, fe.outputs):
+        assert np.array_equal(_bits(a), _bits(b)), program.dump()
+
+
+def _program_strategy(profile):
+    versions = [v for v in profile.ps_versions]
+    return st.sampled_from(versions).flatmap(
+        lambda v: programs(v, transcendentals=(v == (2, 0)), kill=True, samplers=4))
+
+
+PROFILE_NAMES = sorted(PROFILES)
+
+
+@given(data=st.data(), seed=st.integers(0, 2**16))
+def test_fast_equals_reference_on_generated_programs(data, seed):
+    name = data.draw(st.sampled_from(PROFILE_NAMES), label="profile")
+    prof = PROFILES[name]
+    text = data.draw(_program_strategy(prof), label="listing")
+    try:
+        parsed = rg.shader(text)
+    except rg.ShaderError:
+        # The strategy's own bug (asm area), reported there; not an executor property.
+        reject()
+    prog = assign_formats(parsed, prof, TEXTURES)
+    _same(prog, make_inputs(n=16, seed=seed, textures=TEXTURES, samplers=SAMPLERS))
