@@ -360,3 +360,33 @@ class D3D7Source:
                     v = "|".join((v[0],) + v[1])
                 lines.append(f"stage {i} {k} = {v}")
         return "\n".join(lines) + "\n"
+
+
+def set_texture_stage(device, stage: int, states: dict) -> None:
+    """``Device.set_texture_stage``: merge D3D7 stage states into ``device`` and make the stage
+    cascade its fixed-function program (used when no pixel shader is bound)."""
+    if not isinstance(stage, int) or isinstance(stage, bool) or not 0 <= stage < MAX_STAGES:
+        raise DeviceError(f"D3D7 texture stage must be an int in 0..{MAX_STAGES - 1}, got {stage!r}")
+    table = getattr(device, "_d3d7_stages", None)
+    if table is None:
+        table = {}
+        device._d3d7_stages = table
+    merged = dict(table.get(stage, {}))
+    merged.update({k.lower(): v for k, v in states.items()})
+    stages = [dict(table.get(i, {})) for i in range(max([stage, *table]) + 1)]
+    stages[stage] = merged
+    normalize(stages)                     # raise DeviceError now, not at draw time
+    table[stage] = merged
+    if merged.get("constant") is not None:
+        device.set_stage_constant(stage, merged["constant"])
+    cache = {}
+
+    def program(dev):
+        key = tuple(tuple(sorted((k, repr(v)) for k, v in dev._d3d7_stages.get(i, {}).items()))
+                    for i in range(max(dev._d3d7_stages) + 1))
+        if key not in cache:
+            cache.clear()
+            cache[key] = lower_stages([dev._d3d7_stages.get(i, {}) for i in range(max(dev._d3d7_stages) + 1)])
+        return cache[key]
+
+    device.stage_program = program

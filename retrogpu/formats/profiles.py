@@ -424,8 +424,50 @@ D3D9MIN = _profile(
     constants_ps1x="S9_NV", constants_ps20="FP24", signed_convention="d3d10",
 )
 
+
+# -- nv10 (owned by the combiners area) -------------------------------------------------------------
+class _CombinerOnlyProfile(Profile):
+    """A profile whose hardware has no texture shaders: an rc program that carries a lowered
+    !!TS1.0 (texture-address ops, ``unit="texaddr"``) is refused."""
+
+    def check_program(self, program) -> None:
+        super().check_program(program)
+        if program.isa == "rc" and not self.texture_shaders and \
+                any(ins.attr("unit") == "texaddr" for ins in program.instrs):
+            raise ProfileError(f"profile {self.name!r} ({self.description}) has no texture shaders "
+                               "(NV_texture_shader needs NV2x); the program uses !!TS1.0")
+
+
+NV10 = _CombinerOnlyProfile(
+    name="nv10",
+    notes=tuple({**_COMMON_NOTES,
+                 "ps_versions": "DOC GeForce 256/GeForce2 expose no D3D8 pixel shaders",
+                 "isas": "DOC NV_register_combiners (NV10) and the D3D7 fixed-function stages",
+                 "max_general_combiners": "DOC NV_register_combiners: GeForce 256/GeForce2 have 2 general combiners",
+                 "texture_shaders": "DOC NV_texture_shader requires NV20",
+                 "per_stage_constants": "DOC NV_register_combiners2 is an NV20 extension",
+                 "combiner": "DOC NV_register_combiners issue 'precision': NV10 computes in 9-bit signed fixed point (n/255)",
+                 "combiner_final": "Unverified: final combiner at the 9-bit combiner precision",
+                 "combiner_product": "Unverified: AB and CD rounded to 9 bits before the sum "
+                                     "(pipeline-semantics §1.5 recommended model: round-to-nearest of na*nb/255)",
+                 "texaddr": "Unverified: texture coordinate math in FP32 (no texture shaders on NV10)",
+                 "color_interp": "DOC D3D7: colours iterated as 8-bit [0, 1]",
+                 "constants_ps1x": "DOC NV_register_combiners: constant colours are 8-bit [0, 1]",
+                 "constants_ps20": "not run", "alu_ps1x": "not run", "alu_ps14": "not run",
+                 "alu_ps20": "not run", "alu_ps20_pp": "not run",
+                 "signed_convention": "DOC NV_texture_shader: n/128 (signed textures reach NV10 combiners only "
+                                      "through D3D7 bump stages)",
+                 "hilo_third": "not applicable (no HILO on NV10)"}.items()),
+    description="GeForce 256 / GeForce2: 2 general 9-bit combiners, no texture shaders",
+    ps_versions=(), isas=("rc", "d3d7"), max_general_combiners=2, texture_shaders=False,
+    per_stage_constants=False,
+    alu_ps1x="S9_NV", alu_ps14="S9_NV", alu_ps20="FP32", alu_ps20_pp="FP32",
+    combiner="S9_NV", combiner_final="S9_NV", combiner_product="S9_NV", texaddr="FP32",
+    color_interp="UNORM8", constants_ps1x="S9_NV", constants_ps20="FP32", signed_convention="nv",
+)
+
 #: The built-in profiles by name. Other areas add theirs with `register`.
-PROFILES: dict[str, Profile] = {p.name: p for p in (REFRAST, NV20, NV25, R200, NV30, R300, D3D9MIN)}
+PROFILES: dict[str, Profile] = {p.name: p for p in (REFRAST, NV20, NV25, R200, NV30, R300, D3D9MIN, NV10)}
 
 
 def register(p: Profile) -> Profile:

@@ -207,6 +207,14 @@ class Device:
         """D3DTSS_CONSTANT of a stage (fixed-function per-stage constant)."""
         self._set_state(STATE_STAGECONST + self._stage(stage, 8), _rgba(value, "stage constant"))
 
+    def set_texture_stage(self, stage: int, **states):
+        """D3D7 SetTextureStageState: ``colorop``, ``colorarg0/1/2``, ``alphaop``, ``alphaarg0/1/2``,
+        ``resultarg``, ``constant``, ``texcoordindex`` (D3DTOP_/D3DTA_ names, args may add
+        ``|COMPLEMENT``, ``|ALPHAREPLICATE``). Used when no pixel shader is set; see
+        `retrogpu.combiners.d3d7`."""
+        from ..combiners.d3d7 import set_texture_stage
+        set_texture_stage(self, stage, states)
+
     def set_render_state(self, *, color_write_enable: str | None = None, blend="keep",
                          texture_factor=None):
         """D3DRS_COLORWRITEENABLE (a subset of "rgba"), blending (a `BlendState` or None for
