@@ -11,10 +11,19 @@ from pathlib import Path
 
 from ..errors import Error
 
-#: A full-screen quad in clip space, triangle-strip order, and texture coordinates that map texel
-#: centres to pixel centres under the D3D9 rule (clip −1 is the display's edge, screen −0.5).
-QUAD = [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)]
-QUAD_UV = [(0.0, 1.0), (0.0, 0.0), (1.0, 1.0), (1.0, 0.0)]
+#: Texture coordinates of the full-screen quad's corners, triangle-strip order (TL, TR, BL, BR).
+QUAD_UV = [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+
+
+def quad_positions(width: int, height: int):
+    """Pretransformed corners (x, y, z, rhw) of a full-screen quad, shifted by −0.5 pixel.
+
+    Hardware: D3D9 samples pixel (x, y) at the integer position (x, y), so texel centres land on
+    pixel centres only if the quad's edges sit at −0.5 ("Directly Mapping Texels to Pixels"; the
+    SDK samples' DrawFullScreenQuad does exactly this).
+    """
+    x0, y0, x1, y1 = -0.5, -0.5, width - 0.5, height - 0.5
+    return [(x0, y0, 0.5, 1.0), (x1, y0, 0.5, 1.0), (x0, y1, 0.5, 1.0), (x1, y1, 0.5, 1.0)]
 
 _LISTINGS: dict = {}
 
@@ -66,6 +75,8 @@ class Host:
         self.fetches = 0
         self.output_pixels = max(1, int(output_pixels))
         self.progress = progress
+        #: passes the fast executor refused and the reference executor drew (label: reason)
+        self.fallbacks: list[str] = []
 
     def draw(self, program, size, format: str, textures=None, samplers=None, constants=None,
              label: str = "pass"):
@@ -93,12 +104,30 @@ class Host:
         for reg, value in (constants or {}).items():
             dev.set_constant(reg, value)
         dev.clear((0.0, 0.0, 0.0, 0.0))
-        dev.draw_quad(QUAD, texcoords={0: QUAD_UV})
+        try:
+            dev.draw_quad(quad_positions(w, h), texcoords={0: QUAD_UV}, pretransformed=True)
+        except ValueError as exc:
+            # Quirk: the fast executor refuses some programs it cannot encode (e.g. a bundle of
+            # more than 16 constant loads); the reference executor gives the same bits.
+            if dev.executor != "fast" or "exceeds" not in str(exc):
+                raise
+            dev.executor = "reference"
+            try:
+                dev.draw_quad(quad_positions(w, h), texcoords={0: QUAD_UV}, pretransformed=True)
+            finally:
+                dev.executor = "fast"
+            self.fallbacks.append(f"{label}: {exc}")
         self.passes += 1
         self.fetches += count_texld(dev.prepared()) * w * h
         if self.progress is not None:
             self.progress(label)
         return target
+
+    def fallback_note(self) -> str:
+        """``""`` or a note naming how many passes the reference executor had to draw."""
+        if not self.fallbacks:
+            return ""
+        return f"; {len(self.fallbacks)} passes drawn by the reference executor (fast refused: {self.fallbacks[0]})"
 
     @property
     def fetches_per_pixel(self) -> float:
