@@ -44,6 +44,17 @@ def listing(name: str) -> str:
     return (HERE / name).read_text()
 
 
+def _bind(dev, stage, texture):
+    """set_texture with the texture already read the way the device's profile decodes it, so that
+    the device does not re-pack it on every draw (a speed-up only: the device converts anyway)."""
+    conv = dev.profile.signed_convention
+    conv = "d3d10" if conv == "d3d9" else conv   # as retrogpu.pipeline.device (Ambiguity 12)
+    if texture.convention != conv or texture.hilo_third != dev.profile.hilo_third:
+        texture = texture.with_decode(conv, dev.profile.hilo_third)
+    dev.set_texture(stage, texture)
+    return texture
+
+
 def plane_count(v_max: float) -> int:
     """Planes needed so that the coarsest holds t_max = v_max^(1/γ) unclamped."""
     t_max = max(float(v_max), 1e-30) ** (1.0 / GAMMA)
@@ -112,7 +123,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
         st = setup(e, len(tex))
         dev.set_pixel_shader(progs[st["program"]])
         for unit, k in enumerate(st["planes"]):
-            dev.set_texture(unit, tex[k])
+            _bind(dev, unit, tex[k])
             dev.set_sampler(unit, filter="linear", address="clamp")
         dev.set_constant(0, (st["const0"],) * 3 + (0.0,))
         dev.set_constant(1, (st["const1"],) * 3 + (0.0,))

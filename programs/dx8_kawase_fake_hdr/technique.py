@@ -43,6 +43,17 @@ def listing(name: str) -> str:
     return (HERE / name).read_text()
 
 
+def _bind(dev, stage, texture):
+    """set_texture with the texture already read the way the device's profile decodes it, so that
+    the device does not re-pack it on every draw (a speed-up only: the device converts anyway)."""
+    conv = dev.profile.signed_convention
+    conv = "d3d10" if conv == "d3d9" else conv   # as retrogpu.pipeline.device (Ambiguity 12)
+    if texture.convention != conv or texture.hilo_third != dev.profile.hilo_third:
+        texture = texture.with_decode(conv, dev.profile.hilo_third)
+    dev.set_texture(stage, texture)
+    return texture
+
+
 def pass_variance(k: int) -> float:
     """Per-axis variance of one pass, (k² + (k+1)²)/2 px² (spec §3, derived)."""
     return (k * k + (k + 1) * (k + 1)) / 2.0
@@ -86,7 +97,7 @@ def blur_passes(dev, source, ks, *, target_format):
         a = k + 0.5
         offs = ((-a, -a), (a, -a), (-a, a), (a, a))
         for stage in range(4):
-            dev.set_texture(stage, tex)
+            _bind(dev, stage, tex)
             dev.set_sampler(stage, filter="linear", address="clamp")
         tcs = {stage: [(u + dx / w, v + dy / h) for (u, v) in uv] for stage, (dx, dy) in enumerate(offs)}
         dev.clear((0.0, 0.0, 0.0, 0.0))
@@ -124,7 +135,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
     display, hdr = {}, {}
     for e in exposures:
         dev.set_pixel_shader(copy)
-        dev.set_texture(0, _frame(scene, e))
+        _bind(dev, 0, _frame(scene, e))
         dev.set_sampler(0, filter="linear", address="clamp")
         dev.clear((0.0, 0.0, 0.0, 1.0))
         dev.draw_quad(positions=pos, pretransformed=True, texcoords={0: uv})
@@ -133,7 +144,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
         dev.set_pixel_shader(final)
         dev.set_constant(0, (lerp, lerp, lerp, lerp))
         for stage, t in ((0, original), (1, blurred)):
-            dev.set_texture(stage, t)
+            _bind(dev, stage, t)
             dev.set_sampler(stage, filter="point", address="clamp")
         dev.clear((0.0, 0.0, 0.0, 1.0))
         dev.draw_quad(positions=pos, pretransformed=True, texcoords={0: uv, 1: uv})
