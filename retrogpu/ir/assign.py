@@ -187,8 +187,8 @@ def assign_formats(program: Program, profile, texture_signature=None) -> Program
             unit = ins.attr("unit", "tex" if ins.op is Op.TEXLD else "alu")
             if ins.op is Op.CND and coissued and ps1x and ver < (1, 4) and prof.coissue_cnd == "src1":
                 # Quirk: Wine d3d8 visual tests found a co-issued cnd always returns src1 on hardware.
-                ins = replace(ins, op=Op.MOV, note=(ins.note + " [co-issued cnd -> src1]").strip())
                 srcs = (srcs[1],)
+                ins = replace(ins, op=Op.MOV, srcs=srcs, note=(ins.note + " [co-issued cnd -> src1]").strip())
             # conversions of texel-holding t# before an arithmetic read
             if unit in ARITH_UNITS:
                 conv = []

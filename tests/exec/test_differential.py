@@ -44,7 +44,7 @@ def _program_strategy(profile):
         lambda v: programs(v, transcendentals=(v == (2, 0)), kill=True, samplers=4))
 
 
-PROFILE_NAMES = sorted(PROFILES)
+PROFILE_NAMES = sorted(n for n, p in PROFILES.items() if "ps" in p.isas and p.ps_versions)
 
 
 @given(data=st.data(), seed=st.integers(0, 2**16))

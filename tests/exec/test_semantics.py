@@ -1,0 +1,285 @@
+"""Each op, modifier and destination rule against values worked out from the spec's formulas with
+exact arithmetic (fractions / float64), through both executors."""
+
+import math
+from fractions import Fraction as F
+
+import numpy as np
+import pytest
+
+import retrogpu as rg
+from retrogpu.exec import fast, reference
+from retrogpu.exec.common import RunInputs
+from retrogpu.formats.profiles import FLT_MAX, resolve
+from retrogpu.ir import Bundle, Dst, File, Instr, Op, Program, Reg, Src, SrcMod, attrs
+from retrogpu.ir.assign import assign_formats
+
+EXECUTORS = {"reference": reference.run, "fast": fast.run}
+R = lambda i: Reg(File.TEMP, i)          # noqa: E731
+LIT = lambda i: Reg(File.LITERAL, i)      # noqa: E731
+TC = lambda i: Reg(File.TEXCOORD, i)      # noqa: E731
+
+
+def f32(x):
+    return float(np.float32(x))
+
+
+def round_sig(x: F, p: int) -> F:
+    """x rounded to p significant bits, ties to even (exact)."""
+    if x == 0:
+        return F(0)
+    e = math.floor(math.log2(abs(x)))
+    while F(2) ** e > abs(x):
+        e -= 1
+    while F(2) ** (e + 1) <= abs(x):
+        e += 1
+    q = F(2) ** (e - p + 1)
+    return round(x / q) * q
+
+
+def run_ir(bundles, literals, executor, profile="refrast", n=4, attributes=None, constants=None, isa=("ps", (2, 0)),
+           outputs=(Reg(File.TEMP, 0),)):
+    prog = Program(isa[0], isa[1], tuple(Bundle(tuple(b)) for b in bundles), literals=tuple(literals),
+                   outputs=outputs)
+    prog = assign_formats(prog, profile)
+    inp = RunInputs(n=n, attributes=attributes or {}, constants=np.zeros((8, 4)) if constants is None else constants)
+    return EXECUTORS[executor](prog, inp)
+
+
+def run_text(text, executor, profile="refrast", attributes=None, constants=None, n=4):
+    prog = assign_formats(rg.shader(text), profile)
+    inp = RunInputs(n=n, attributes=attributes or {}, constants=np.zeros((8, 4)) if constants is None else constants)
+    return EXECUTORS[executor](prog, inp)
+
+
+def one(op, *vals, executor, profile="refrast", **dst):
+    """Run `op` on literal sources, return channel values of r0 at pixel 0."""
+    lits = [tuple(float(x) for x in v) for v in vals]
+    srcs = tuple(Src(LIT(i)) for i in range(len(vals)))
+    res = run_ir([[Instr(op, Dst(R(0), **dst), srcs)]], lits, executor, profile)
+    return res.outputs[0][0]
+
+
+@pytest.fixture(params=sorted(EXECUTORS))
+def ex(request):
+    return request.param
+
+
+A = (0.75, -0.5, 0.5, 2.0)
+B = (0.25, 0.5, -0.0, -3.0)
+C = (1.0, 0.125, 0.5, -0.25)
+
+# independent formulas, exact in float64 for these inputs
+VEC = {
+    Op.MOV: lambda a, b, c: a,
+    Op.ADD: lambda a, b, c: a + b,
+    Op.SUB: lambda a, b, c: a - b,
+    Op.MUL: lambda a, b, c: a * b,
+    Op.MAD: lambda a, b, c: a * b + c,
+    Op.LRP: lambda a, b, c: a * b + (1 - a) * c,
+    Op.MIN: lambda a, b, c: min(a, b),
+    Op.MAX: lambda a, b, c: max(a, b),
+    Op.SLT: lambda a, b, c: 1.0 if a < b else 0.0,
+    Op.SGE: lambda a, b, c: 1.0 if a >= b else 0.0,
+    Op.CMP: lambda a, b, c: b if a >= 0 else c,
+    Op.CND: lambda a, b, c: b if a > 0.5 else c,
+    Op.CNDGE: lambda a, b, c: b if a >= 0.5 else c,
+    Op.FRC: lambda a, b, c: a - math.floor(a),
+    Op.ABS: lambda a, b, c: abs(a),
+    Op.DIVZ: lambda a, b, c: 1.0 if b == 0 else a / b,
+}
+
+
+@pytest.mark.parametrize("op", list(VEC), ids=lambda o: o.name)
+def test_vector_ops(op, ex):
+    got = one(op, *(A, B, C)[:op.n_srcs], executor=ex)
+    want = [f32(VEC[op](float(F(a)), float(F(b)), float(F(c)))) for a, b, c in zip(A, B, C)]
+    assert list(got) == want
+
+
+def test_cnd_is_strict_and_cmp_includes_zero(ex):
+    # D3D cnd: src0 > 0.5 (0.5 itself selects src2); cmp: src0 >= 0 (+0 and -0 select src1).
+    got = one(Op.CND, (0.5, 0.5000001, 0.49, 1.0), (1, 1, 1, 1), (2, 2, 2, 2), executor=ex)
+    assert list(got) == [2.0, 1.0, 2.0, 1.0]
+    got = one(Op.CMP, (0.0, -0.0, -1e-30, 3.0), (1, 1, 1, 1), (2, 2, 2, 2), executor=ex)
+    assert list(got) == [1.0, 1.0, 2.0, 1.0]
+
+
+def test_dot_products(ex):
+    a, b, c = (0.5, -0.25, 2.0, 3.0), (0.75, 4.0, 0.125, -1.0), (0.0625, 9.0, 9.0, 9.0)
+    fa, fb = [F(x) for x in a], [F(x) for x in b]
+    dp3 = sum(x * y for x, y in zip(fa[:3], fb[:3]))
+    dp4 = dp3 + fa[3] * fb[3]
+    dp2 = fa[0] * fb[0] + fa[1] * fb[1] + F(c[0])
+    assert list(one(Op.DP3, a, b, executor=ex)) == [float(dp3)] * 4
+    assert list(one(Op.DP4, a, b, executor=ex)) == [float(dp4)] * 4
+    assert list(one(Op.DP2ADD, a, b, c, executor=ex)) == [float(dp2)] * 4
+
+
+@pytest.mark.parametrize("op,x,want", [
+    (Op.RCP, 2.0, 0.5), (Op.RCP, 1.0, 1.0), (Op.RCP, -4.0, -0.25), (Op.RCP, 0.0, math.inf),
+    (Op.RSQ, 4.0, 0.5), (Op.RSQ, -4.0, 0.5), (Op.RSQ, 1.0, 1.0), (Op.RSQ, 0.0, math.inf),
+    (Op.LOG, 8.0, 3.0), (Op.LOG, -0.25, -2.0), (Op.LOG, 0.0, -FLT_MAX),
+    (Op.EXP, 3.0, 8.0), (Op.EXP, -1.0, 0.5), (Op.EXP, 0.0, 1.0),
+])
+def test_scalar_ops_and_edges(op, x, want, ex):
+    # D3D9 rcp/rsq/log pages: rcp(0) = rsq(0) = +inf, rsq(x) = 1/sqrt(|x|), log(0) = -FLT_MAX, log|x|.
+    got = one(op, (x, 99.0, 99.0, 99.0), executor=ex)
+    assert list(got) == [want] * 4
+
+
+def test_edge_choices_are_profile_fields(ex):
+    p = resolve("refrast").derive(rcp_zero="flt_max", log_zero="-inf")
+    assert list(one(Op.RCP, (0.0,) * 4, executor=ex, profile=p)) == [FLT_MAX] * 4
+    assert list(one(Op.LOG, (0.0,) * 4, executor=ex, profile=p)) == [-math.inf] * 4
+
+
+def test_pow_uses_abs_base(ex):
+    got = one(Op.POW, (-2.0, 0, 0, 0), (3.0, 0, 0, 0), executor=ex)
+    assert list(got) == [8.0] * 4
+    assert list(one(Op.POW, (0.0,) * 4, (0.0,) * 4, executor=ex)) == [1.0] * 4
+
+
+def test_zero_times_inf(ex):
+    # HW-OBS (Nine): DX9 GPUs give 0 * inf = 0; the IEEE choice gives NaN.
+    got = one(Op.MUL, (0.0, 1.0, -0.0, 2.0), (math.inf, math.inf, math.nan, 3.0), executor=ex)
+    assert got[0] == 0.0 and got[1] == math.inf and got[2] == 0.0 and got[3] == 6.0
+    ieee = resolve("refrast").derive(zero_times_inf="ieee")
+    got = one(Op.MUL, (0.0, 1.0, 1.0, 1.0), (math.inf, 1.0, 1.0, 1.0), executor=ex, profile=ieee)
+    assert math.isnan(got[0])
+
+
+def test_nrm_sincos_crs(ex):
+    got = one(Op.NRM, (3.0, 4.0, 0.0, 2.0), executor=ex)
+    assert list(got) == [f32(0.6), f32(0.8), 0.0, f32(0.4)]
+    # nrm of 0: f = 0 -> factor FLT_MAX, 0 * FLT_MAX = 0
+    assert list(one(Op.NRM, (0.0, 0.0, 0.0, 0.0), executor=ex)) == [0.0] * 4
+    # sincos: x = cos, y = sin, z/w keep the register's previous value (0 here)
+    got = one(Op.SINCOS, (0.0, 0, 0, 0), executor=ex)
+    assert list(got) == [1.0, 0.0, 0.0, 0.0]
+    got = one(Op.CRS, (1.0, 0, 0, 0), (0, 1.0, 0, 0), executor=ex)
+    assert list(got[:3]) == [0.0, 0.0, 1.0]
+
+
+@pytest.mark.parametrize("mod,x,want", [
+    (SrcMod.NEG, 0.25, -0.25), (SrcMod.ABS, -0.25, 0.25), (SrcMod.BIAS, 0.25, -0.25),
+    (SrcMod.BX2, 0.25, -0.5), (SrcMod.COMP, 0.25, 0.75), (SrcMod.X2, 0.25, 0.5),
+    (SrcMod.UNSIGNED, -0.25, 0.0), (SrcMod.UNSIGNED, 0.25, 0.25), (SrcMod.SAT, 1.5, 1.0),
+    (SrcMod.SAT, -0.5, 0.0),
+])
+def test_source_modifiers(mod, x, want, ex):
+    res = run_ir([[Instr(Op.MOV, Dst(R(0)), (Src(LIT(0), mods=(mod,)),))]], [(x,) * 4], ex)
+    assert list(res.outputs[0][0]) == [want] * 4
+
+
+def test_modifier_order_and_swizzle(ex):
+    # swizzle first, then modifiers in tuple order: bx2 then neg: -(2x - 1)
+    src = Src(LIT(0), "wzyx", (SrcMod.BX2, SrcMod.NEG))
+    res = run_ir([[Instr(Op.MOV, Dst(R(0)), (src,))]], [(0.0, 0.25, 0.5, 1.0)], ex)
+    assert list(res.outputs[0][0]) == [-1.0, -0.0, 0.5, 1.0]
+
+
+def test_destination_bias_shift_sat_mask(ex):
+    # (x + bias) * 2**shift, then sat, then only the masked channels are stored
+    res = run_ir([[Instr(Op.MOV, Dst(R(0), mask="xw"), (Src(LIT(1)),))],
+                  [Instr(Op.MOV, Dst(R(0), mask="xyz", bias=-0.5, shift=1, sat=True), (Src(LIT(0)),))]],
+                 [(0.3, 0.75, 0.625, 0.9), (7.0, 7.0, 7.0, 7.0)], ex)
+    want = [f32(max(0.0, (0.3 - 0.5) * 2)), 0.5, 0.25, 7.0]
+    assert list(res.outputs[0][0]) == want
+
+
+def test_bundle_reads_before_writes(ex):
+    # mov r0.x, r0.y + mov r0.y, r0.x in one bundle swaps the channels
+    init = [Instr(Op.MOV, Dst(R(0)), (Src(LIT(0)),))]
+    swap = [Instr(Op.MOV, Dst(R(0), mask="x"), (Src(R(0), "yyyy"),)),
+            Instr(Op.MOV, Dst(R(0), mask="y"), (Src(R(0), "xxxx"),))]
+    res = run_ir([init, swap], [(1.0, 2.0, 3.0, 4.0)], ex)
+    assert list(res.outputs[0][0]) == [2.0, 1.0, 3.0, 4.0]
+
+
+# -- version rules through listings ----------------------------------------------------------
+
+def test_ps1x_constants_clamped_ps20_not(ex):
+    got = run_text("ps_1_1\ndef c0, 2, -3, 0.25, 1\nmov r0, c0\n", ex).outputs[0][0]
+    assert list(got) == [1.0, -1.0, 0.25, 1.0]
+    api = np.zeros((8, 4))
+    api[1] = (1.5, -0.5, -7, 0.5)
+    got = run_text("ps_1_1\nmov r0, c1\n", ex, constants=api).outputs[0][0]
+    assert list(got) == [1.0, -0.5, -1.0, 0.5]
+    got = run_text("ps_2_0\ndef c0, 2, -3, 0.25, 1\nmov oC0, c0\n", ex).outputs[0][0]
+    assert list(got) == [2.0, -3.0, 0.25, 1.0]
+
+
+def test_nv20_nine_bit_arithmetic(ex):
+    # n/255 with round-to-nearest-even of the exact product (NV_texture_shader 9-bit format)
+    got = run_text("ps_1_1\ndef c0, 0.6, 0.3, -0.7, 1\ndef c1, 0.7, 0.9, 0.45, 0.2\nmul r0, c0, c1\n", ex,
+                   profile="nv20").outputs[0][0]
+    want = []
+    for a, b in zip((0.6, 0.3, -0.7, 1.0), (0.7, 0.9, 0.45, 0.2)):
+        qa, qb = round(F(a) * 255) / F(255), round(F(b) * 255) / F(255)   # constants load at 9 bits
+        want.append(float(round(qa * qb * 255) / F(255)))
+    assert list(got) == want
+
+
+def test_colour_interpolants_saturated_and_8bit(ex):
+    attrs_ = {Reg(File.INPUT, 0): np.tile([1.25, -0.25, 0.2, 0.5], (4, 1))}
+    got = run_text("ps_1_1\nmov r0, v0\n", ex, profile="refrast", attributes=attrs_).outputs[0][0]
+    assert list(got) == [1.0, 0.0, f32(0.2), 0.5]
+    got = run_text("ps_1_1\nmov r0, v0\n", ex, profile="nv20", attributes=attrs_).outputs[0][0]
+    assert list(got) == [1.0, 0.0, 51 / 255, 128 / 255]   # 0.5 * 255 = 127.5 -> 128 (ties to even)
+
+
+def test_cnd_versions(ex):
+    # ps_1_1: r0.a > 0.5 selects src1 for every channel; ps_1_4: per component
+    t11 = "ps_1_1\ndef c0, 0.2, 0.9, 0.6, 0.7\ndef c1, 1, 1, 1, 1\ndef c2, 0, 0, 0, 0\nmov r0, c0\ncnd r0, r0.a, c1, c2\n"
+    assert list(run_text(t11, ex).outputs[0][0]) == [1.0, 1.0, 1.0, 1.0]
+    t14 = "ps_1_4\ndef c0, 0.2, 0.9, 0.5, 0.7\ndef c1, 1, 1, 1, 1\ndef c2, 0, 0, 0, 0\nmov r1, c0\ncnd r0, r1, c1, c2\n"
+    assert list(run_text(t14, ex, profile="r200").outputs[0][0]) == [0.0, 1.0, 0.0, 1.0]
+
+
+def test_coissued_cnd_quirk(ex):
+    text = ("ps_1_1\ndef c0, 0.1, 0.1, 0.1, 0.1\ndef c1, 1, 1, 1, 1\ndef c2, 0, 0, 0, 0\nmov r0, c0\n"
+            "mov r0.rgb, c0\n+cnd r0.a, r0.a, c1, c2\n")
+    assert run_text(text, ex, profile="nv20").outputs[0][0][3] == 0.0          # r0.a = 0.1 -> src2
+    wine = resolve("nv20").derive(coissue_cnd="src1")
+    assert run_text(text, ex, profile=wine).outputs[0][0][3] == 1.0            # Wine: always src1
+
+
+def test_texkill_components_per_version(ex):
+    tc = np.array([[0.1, 0.2, 0.3, -1.0], [0.1, -0.2, 0.3, 1.0], [0.0, 0.0, -0.0, 0.5], [0.5, 0.5, 0.5, 0.5]])
+    a = {TC(0): tc}
+    r = run_text("ps_1_1\ntexkill t0\nmov r0, v0\n", ex, attributes=a)
+    assert list(r.alive) == [True, False, True, True]          # x, y, z only; -0 is not < 0
+    r = run_text("ps_2_0\ndcl t0\nmov r0, t0\ntexkill r0\nmov oC0, r0\n", ex, attributes=a)
+    assert list(r.alive) == [False, False, True, True]          # ps_2_0: xyzw
+
+
+def test_max_pixel_shader_value(ex):
+    text = "ps_1_1\ndef c0, 0.75, -0.75, 0.5, 0.25\nadd r0, c0, c0\n"
+    assert list(run_text(text, ex).outputs[0][0]) == [1.5, -1.5, 1.0, 0.5]      # refrast: unclamped
+    clamped = resolve("refrast").derive(max_pixel_shader_value=1.0)
+    assert list(run_text(text, ex, profile=clamped).outputs[0][0]) == [1.0, -1.0, 1.0, 0.5]
+    # nv20: the 9-bit format itself holds [-1, 1]; 0.25 loads as 64/255
+    assert list(run_text(text, ex, profile="nv20").outputs[0][0]) == [1.0, -1.0, 1.0, 128 / 255]
+    got = run_text("ps_1_4\ndef c0, 0.75, -0.75, 0.5, 1\nadd_x4 r0, c0, c0\n", ex, profile="r200").outputs[0][0]
+    assert list(got) == [6.0, -6.0, 4.0, 7.99609375]     # R200 range [-8, 8): 8 saturates to 8 - 1/256
+
+
+def test_partial_precision_per_profile(ex):
+    text = "ps_2_0\ndef c0, 0.3333333, 0.1, 3, 1\ndef c1, 1, 1, 1, 1\nmul{} r0, c0, c1\nmov oC0, r0\n"
+    third = float(np.float32(0.3333333))
+    pp_nv30 = run_text(text.format("_pp"), ex, profile="nv30").outputs[0][0][0]
+    full_nv30 = run_text(text.format(""), ex, profile="nv30").outputs[0][0][0]
+    pp_r300 = run_text(text.format("_pp"), ex, profile="r300").outputs[0][0][0]
+    assert pp_nv30 == float(round_sig(F(third), 11))            # fp16: 11 significant bits
+    assert full_nv30 == third                                    # fp32
+    fp24_c = round_sig(F(third), 17)                             # constant loads as fp24 ...
+    assert pp_r300 == float(round_sig(fp24_c, 17))               # ... and _pp is ignored
+
+
+def test_profile_refuses_versions():
+    prog = rg.shader("ps_2_0\ndef c0, 1, 1, 1, 1\nmov oC0, c0\n")
+    with pytest.raises(rg.ProfileError, match="ps_2_0"):
+        assign_formats(prog, "nv20")
+    with pytest.raises(rg.ProfileError, match="ps_1_4"):
+        assign_formats(rg.shader("ps_1_4\ndef c0, 1, 1, 1, 1\nmov r0, c0\n"), "nv25")
