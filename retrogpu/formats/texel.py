@@ -43,6 +43,8 @@ __all__ = [
     "CONVENTIONS",
     "HILO_THIRD",
     "RT_FORMATS",
+    "FP16_RT_ROUNDING",
+    "rt_components",
     "resolve",
     "component_format",
     "COORD_LIMIT",
@@ -348,3 +350,32 @@ def resolve(fmt) -> TexelFormat:
         if found is not None:
             return found
     raise FormatError(f"unknown texel format {fmt!r}; known: {', '.join(f.name for f in _TABLE)}")
+
+
+#: FP16 render-target conversions: ``"nearest"`` (IEEE nearest-even, overflow to inf: the
+#: NV_fragment_program / most-hardware rule) or ``"rtz"`` (D3D10 data conversion rules: round
+#: toward zero, finite overflow clamps to ±65504, inf and NaN preserved). pipeline-semantics
+#: ambiguity 19: D3D9 leaves it unspecified.
+FP16_RT_ROUNDING = ("nearest", "rtz")
+_FP16_RTZ = None
+
+
+def rt_components(fmt, fp16_rounding: str = "nearest"):
+    """Component formats a render target of texel format ``fmt`` converts writes with."""
+    global _FP16_RTZ
+    fmt = resolve(fmt)
+    if fmt.name not in RT_FORMATS:
+        raise FormatError(f"{fmt.name} is not a render-target format; use one of {RT_FORMATS}")
+    if fp16_rounding not in FP16_RT_ROUNDING:
+        raise FormatError(f"fp16_rounding must be one of {FP16_RT_ROUNDING}, got {fp16_rounding!r}")
+    comps = list(fmt.components())
+    if fp16_rounding == "rtz":
+        if _FP16_RTZ is None:
+            from .base import TRUNCATE
+            from .floating import FloatFormat
+
+            _FP16_RTZ = FloatFormat("FP16_RTZ", exp_bits=5, man_bits=10, denormals=True, rounding=TRUNCATE,
+                                    overflow="saturate",
+                                    notes="D3D10 float32->float16: round toward zero, clamp to max finite.")
+        comps = [_FP16_RTZ if k == ("float", 16) else c for c, k in zip(comps, fmt.kinds)]
+    return tuple(comps)
