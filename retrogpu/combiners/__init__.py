@@ -53,7 +53,7 @@ def _build_rc(rc_src, ts_src, filename):
     b = _rc.Builder()
     samplers, depth = (), False
     if ts_src is not None:
-        samplers, depth = _ts.lower_ts(ts_src, b)
+        samplers, depth = _ts.lower_ts(ts_src, b, filename)
     consts, stage_consts, rc_samplers = _rc.lower_rc(rc_src, b, load_textures=ts_src is None)
     return Program("rc", (1, 0), tuple(b.bundles), literals=tuple(b.literals), constants=consts,
                    samplers=tuple(samplers) + tuple(rc_samplers), outputs=(Reg(File.COLOROUT, 0),),
@@ -88,7 +88,7 @@ def parse(text: str, filename: str = "<shader>") -> Program:
     if head.startswith(_ts.HEADER):
         src = _ts.parse_source(text, filename)
         b = _rc.Builder()
-        samplers, depth = _ts.lower_ts(src, b)
+        samplers, depth = _ts.lower_ts(src, b, filename)
         return Program("ts", (1, 0), tuple(b.bundles), literals=tuple(b.literals), samplers=samplers,
                        outputs=(), depth_output=depth, source=src, filename=filename)
     src = _rc.parse_source(text, filename)

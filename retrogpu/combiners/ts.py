@@ -208,7 +208,7 @@ def _dot_src(x: TSInstr) -> Src:
     return Src(_tex(x.tex), "xyzw", (SrcMod.BX2,) if x.expand else ())
 
 
-def lower_ts(src: TSSource, b: Builder):
+def lower_ts(src: TSSource, b: Builder, filename: str = "<shader>"):
     """Lower the texture shader into ``b``; returns (samplers, depth_output)."""
     units = src.units
     samplers: list[SamplerDecl] = []
@@ -223,6 +223,12 @@ def lower_ts(src: TSSource, b: Builder):
 
     for i, x in enumerate(units):
         fam, k, n, kind = OPS[x.name]
+        if "rectangle" in fam:
+            # NV_texture_rectangle lookups take texel (unnormalized) coordinates; the IR's TEXLD
+            # has no access to the bound texture's size, so these cannot be run faithfully.
+            raise ShaderValidationError(f"{x.name}: rectangle-texture lookups (unnormalized coordinates) are "
+                                        "not supported by the executors; use the _2d form with normalized "
+                                        "coordinates", file=filename, line=x.line, col=x.col, rule="unsupported")
         if fam == "nop":
             b.emit([Instr(Op.MOV, Dst(_tex(i)), (Src(zero),), attrs(**TA), note=f"unit {i}: nop")])
         elif fam.startswith("texture_"):

@@ -16,6 +16,7 @@ VALID = [
     "!!TS1.0\nnop();",
     "!!TS1.0\ntexture_1d(); texture_2d(); texture_rectangle(); texture_cube_map();",
     "!!TS1.0\ntexture_3d();",
+    "!!TS1.0\ntexture_1d(); texture_2d(); texture_cube_map(); texture_3d();",
     "!!TS1.0\npass_through(); cull_fragment(GEQUAL_TO_ZERO, LESS_THAN_ZERO, GEQUAL_TO_ZERO, LESS_THAN_ZERO);",
     "!!TS1.0\ntexture_2d(); offset_2d(tex0, 0.5, -0.25, 0.25, 0.5);",
     "!!TS1.0\ntexture_2d(); offset_2d_scale(tex0, 1, 0, 0, 1, 2.0, -0.5);",
@@ -40,6 +41,20 @@ VALID = [
 ]
 
 
+RECT = [v for v in VALID if "rectangle" in v]
+VALID = [v for v in VALID if "rectangle" not in v]
+
+
+@pytest.mark.parametrize("text", RECT)
+def test_rectangle_lookups_parse_but_are_refused_when_lowered(text):
+    from retrogpu.combiners.ts import parse_source
+    src = parse_source(text)
+    assert parse_source(src.to_text()) == src
+    with pytest.raises(retrogpu.ShaderValidationError, match="rectangle") as ei:
+        parse(text, "r.ts")
+    assert ei.value.line == 2 and ei.value.col > 1
+
+
 @pytest.mark.parametrize("text", VALID)
 def test_round_trip(text):
     p = parse(text)
@@ -62,18 +77,18 @@ def test_slide13_lowers_like_texm3x2():
 
 
 def test_expand_mapping_and_const_eye():
-    p = parse(VALID[14])
+    p = parse(next(v for v in VALID if "const_eye_1of3(tex0, 0, 0, -1)" in v))
     dps = [i for i in p.instrs if i.op is Op.DP3 and i.srcs[0].reg.file is File.TEXCOORD]
     assert all(i.srcs[1].mods == () for i in dps)
     lits = set(p.literals)
     assert (0.0, 0.0, -1.0, 0.0) in lits
-    p = parse(VALID[13])
+    p = parse(next(v for v in VALID if "eye_from_qs_1of3(expand" in v))
     dps = [i for i in p.instrs if i.op is Op.DP3 and i.srcs[0].reg.file is File.TEXCOORD]
     assert all(i.srcs[1].mods == (SrcMod.BX2,) for i in dps)
 
 
 def test_depth_replace_sets_depth_output():
-    p = parse(VALID[10])
+    p = parse(next(v for v in VALID if "depth_replace" in v))
     assert p.depth_output
     assert any(i.dst is not None and i.dst.reg.file is File.DEPTHOUT for i in p.instrs)
     assert sum(i.op is Op.TEXKILL for i in p.instrs) == 2
