@@ -156,7 +156,6 @@ def sample_one(data, meta, row, c0, c1, c2, lod, out4):
     if np.isnan(lam):
         lam = 0.0
     mip = int(row[_MIP])
-    tmp = np.empty(4, dtype=np.float64)
     if mip == 0 or nl == 1:
         _level_sample(data, meta, row, face, 0, s, t, out4)
     elif mip == 1:
@@ -170,6 +169,7 @@ def sample_one(data, meta, row, c0, c1, c2, lod, out4):
         l0 = int(fl)
         _level_sample(data, meta, row, face, l0, s, t, out4)
         if frac != 0.0:
+            tmp = np.empty(4, dtype=np.float64)
             _level_sample(data, meta, row, face, min(l0 + 1, nl - 1), s, t, tmp)
             for k in range(4):
                 out4[k] = _lerp(out4[k], tmp[k], frac)
