@@ -101,7 +101,9 @@ class Device:
         fmt = format or self.target.format
         self._width = int(width or self._width)
         self._height = int(height or self._height)
-        self.target = RenderTarget(self._width, self._height, getattr(fmt, "name", fmt))
+        # The profile decides FP16 render-target rounding (Ambiguity 19).
+        self.target = RenderTarget(self._width, self._height, getattr(fmt, "name", fmt),
+                                   fp16_rounding=self.profile.fp16_rt_rounding)
         return self.target
 
     @property
@@ -320,14 +322,4 @@ class Device:
         return result
 
     def _write(self, colour, alive, prof):
-        kw = {}
-        try:
-            import inspect
-            params = inspect.signature(self.target.write).parameters
-        except (TypeError, ValueError):  # pragma: no cover
-            params = {}
-        if "fp16_rounding" in params:
-            kw["fp16_rounding"] = prof.fp16_rt_rounding
-        elif "rounding" in params:
-            kw["rounding"] = prof.fp16_rt_rounding
-        self.target.write(colour, alive, write_mask=self._write_mask, blend=self._blend, **kw)
+        self.target.write(colour, alive, write_mask=self._write_mask, blend=self._blend)
