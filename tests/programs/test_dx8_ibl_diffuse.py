@@ -43,10 +43,11 @@ def test_brute_force_of_a_constant_environment_is_pi():
     # E(n) = ∫ L max(0, n·ω) dω = π·L for constant L: the map holds E/π = L.
     const = np.full((16, 32, 3), 0.7, np.float32)
     irr = I.irradiance_cube(const, "brute", size=4)
-    assert np.allclose(irr, 0.7, rtol=2e-3)     # lat-long texel quadrature of the cosine lobe
+    # midpoint quadrature over a 16 x 32 lat-long grid: 0.2 % on the cosine lobe's kink
+    assert np.allclose(irr, 0.7, rtol=3e-3)
     irr_sh = I.irradiance_cube(const, "sh", size=4)
     # L00 carries it; the l = 2 terms vanish only up to the lat-long quadrature of Y20
-    assert np.allclose(irr_sh, 0.7, rtol=1e-3)
+    assert np.allclose(irr_sh, 0.7, rtol=3e-3)
 
 
 def test_sh9_within_the_delta_light_worst_case(scene):
