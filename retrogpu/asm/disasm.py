@@ -18,10 +18,9 @@ def format_float(x: float) -> str:
     f = np.float32(x)
     if not np.isfinite(f):
         return str(float(f))
-    text = np.format_float_positional(f, unique=True, trim="-")
-    if len(text) > 16:
-        text = np.format_float_scientific(f, unique=True, trim="-")
-    return text
+    if f != 0 and not 1e-4 <= abs(f) < 1e7:
+        return np.format_float_scientific(f, unique=True, trim="-")
+    return np.format_float_positional(f, unique=True, trim="-")
 
 
 def swizzle_text(sw: str) -> str:

@@ -124,9 +124,13 @@ def validate(source) -> None:
     outputs = {}
     cmp_count = 0
     bem_seen = False
+    selectors = {}               # ps_1_4: t# -> (selector, first use) and "_dz" uses
+    written_p1 = set()           # ps_1_4: temporaries whose xyz phase 1 wrote
     for i, ins in enumerate(ins_list):
         row, name, p = ins.row, ins.mnemonic, ph[i]
         if row.kind in ("decl", "phase", "nop"):
+            if name == "phase":
+                written_p1.update(k for (f, k), ch in written.items() if f == "r" and set("xyz") <= ch)
             if name == "def":
                 _check_reg(c, ins.dst, counts, ("c",), "def")
                 if ins.dst.mask != "xyzw":
@@ -193,9 +197,8 @@ def validate(source) -> None:
                 c.fail("phase", "bem must be in phase 1 (before the phase marker)", ins)
         if name == "texdepth" and ins.dst.index != 5:
             c.fail("register-type", "texdepth writes from r5 only", ins.dst, "texdepth r5")
-        if v == T.V14 and name == "texld" and p == 1 and ins.srcs[0].kind != "t":
-            c.fail("phase", "phase-1 texld reads texture coordinates t# only", ins.srcs[0],
-                   "r# sources are allowed in phase 2")
+        if v == T.V14 and name in ("texld", "texcrd"):
+            _texld14(c, ins, p, ph, i, selectors, written_p1)
         # --- ps_2_0 dependent reads
         if v == T.V20:
             _dependent(c, ins, dep, written)
@@ -209,6 +212,33 @@ def validate(source) -> None:
             for g in group:
                 _writes(c, g, written, outputs)
     _outputs(c, ins_list, written, outputs)
+
+
+def _texld14(c, ins, p, ph, i, selectors, written_p1):
+    s = ins.srcs[0]
+    name = ins.mnemonic
+    if s.kind == "r":
+        if p == 1:
+            c.fail("phase", "phase-1 texld reads texture coordinates t# only", s,
+                   "r# sources are allowed in phase 2")
+        if s.index not in written_p1:
+            c.fail("phase", f"{s.name} must be written (xyz) in phase 1 to be a texld source", s,
+                   "write it before the phase marker")
+        if s.mod == "dw":
+            c.fail("source-modifier", "_dw applies to t# sources; r# takes _dz", s, f"{s.name}_dz")
+        if s.mod == "dz":
+            selectors["dz"] = selectors.get("dz", 0) + 1
+            if selectors["dz"] > 2:
+                c.fail("source-modifier", "more than two _dz reads in a shader", s, "at most 2")
+    else:
+        if s.mod == "dz":
+            c.fail("source-modifier", "_dz applies to r# sources in phase 2; t# takes _dw", s,
+                   f"{s.name}_dw.xyw")
+        sel = "xyw" if s.swizzle == "xyww" else "xyz"
+        first = selectors.setdefault(("t", s.index), (sel, ins))
+        if first[0] != sel:
+            c.fail("swizzle", f"{s.name} is read as .{sel} here but as .{first[0]} on line "
+                   f"{first[1].line}", s, "every read of one t# uses the same .xyz/.xyw selector")
 
 
 def _structure(c, ins_list, ph):
