@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ..errors import ShaderSyntaxError, ShaderValidationError
+from ..errors import ShaderValidationError
 from ..ir.ops import COMBINER_MAPPINGS, Op, SrcMod
 from ..ir.program import Bundle, Dst, File, Instr, Reg, SamplerDecl, Src, attrs
 from ._lex import Cursor, tokenize
@@ -348,7 +348,7 @@ class _Parser(Cursor):
         return Portion(which, tuple(ops), bias_scale)
 
     def general(self) -> General:
-        open_t = self.expect("{")
+        self.expect("{")
         consts = self.consts("local")
         portions = []
         while self.tok.kind == "name" and self.tok.text in ("rgb", "alpha"):
@@ -366,7 +366,6 @@ class _Parser(Cursor):
         g = General(consts, tuple(portions))
         for p in g.portions:
             self.validate_portion(p)
-        del open_t
         return g
 
     def validate_portion(self, p: Portion):
