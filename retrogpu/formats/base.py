@@ -19,6 +19,9 @@ import numpy as np
 
 from ..errors import FormatError
 
+# Arrays with at least this many elements are rounded by the parallel numba kernel.
+FAST_MIN_SIZE = 4096
+
 # Rounding names shared by every format.
 NEAREST_EVEN = "nearest-even"
 NEAREST_UP = "nearest-up"
@@ -119,8 +122,51 @@ class Format:
 
     name: str
 
+    def quantize(self, x, out=None):
+        """Round ``x`` to the format, exactly once (see the subclass docstring for the rules).
+
+        Parameters
+        ----------
+        x : array_like or scalar
+            float32/float64 arrays keep their dtype; other reals are read as float64.
+        out : ndarray, optional
+            Where to write the result: same shape and dtype as ``x`` (may be ``x`` itself).
+            Reusing an output buffer avoids page faults on large arrays.
+
+        Returns
+        -------
+        Representable values in the input's dtype (``out`` if given). A Python scalar gives a
+        Python float, a numpy scalar a numpy scalar.
+
+        Large arrays (``FAST_MIN_SIZE`` elements or more) are rounded by the parallel numba
+        kernel `retrogpu.formats.kernels.quantize_array`; smaller ones by numpy. Both give the
+        same bits (tested).
+        """
+        arr, restore = as_real_array(x)
+        if out is not None:
+            if not isinstance(out, np.ndarray) or out.shape != arr.shape or out.dtype != arr.dtype:
+                raise FormatError(f"{self.name}.quantize: out must be an ndarray of shape {arr.shape} and "
+                                  f"dtype {arr.dtype}")
+        if arr.size >= FAST_MIN_SIZE:
+            from . import kernels
+
+            flat = np.ascontiguousarray(arr).reshape(-1)
+            if out is not None and out.flags.c_contiguous:
+                kernels.quantize_array(flat, out.reshape(-1), self.kernel_row())
+                return out
+            res = np.empty_like(flat)
+            kernels.quantize_array(flat, res, self.kernel_row())
+            res = res.reshape(arr.shape)
+        else:
+            res = self._reference_quantize(arr)
+        if out is not None:
+            np.copyto(out, res)
+            return out
+        return restore(res)
+
     # Subclasses implement these.
-    def quantize(self, x):  # pragma: no cover - abstract
+    def _reference_quantize(self, arr: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        """The numpy rounding of a float32/float64 ndarray (same dtype and shape out)."""
         raise NotImplementedError
 
     def encode(self, x):  # pragma: no cover - abstract

@@ -186,21 +186,9 @@ class FixedFormat(Format):
             return codes.astype(np.float32) / np.float32(self.scale)
         return codes.astype(np.float64) / float(self.scale)
 
-    def quantize(self, x):
-        """Round ``x`` to the nearest representable value (per ``rounding``), saturating.
-
-        Parameters
-        ----------
-        x : array_like or scalar
-            float32/float64 arrays keep their dtype; other reals are read as float64.
-
-        Returns
-        -------
-        The representable values ``code / scale`` as the nearest float of the input's dtype.
-        NaN gives 0, ±inf give max_value/min_value, −0 gives +0.
-        """
-        arr, restore = as_real_array(x)
-        return restore(self._values(self._codes(arr), arr.dtype))
+    def _reference_quantize(self, arr: np.ndarray) -> np.ndarray:
+        """The numpy rounding: the nearest float (of arr's dtype) of code / scale."""
+        return self._values(self._codes(arr), arr.dtype)
 
     def encode(self, x):
         """The integer codes of ``x`` (int32; signed formats give the signed integer whose

@@ -27,10 +27,6 @@ from .base import (KIND_FLOAT, NEAREST_EVEN, OVERFLOW_CODES, ROUNDING_CODES, ROW
                    ROW_KIND, ROW_LEN, ROW_MAN_BITS, ROW_MAX_VALUE, ROW_MIN_NORMAL, ROW_OVERFLOW, ROW_ROUNDING,
                    TRUNCATE, Format, as_code_array, as_real_array)
 
-# Arrays of float32 with at least this many elements take the numba FP16 kernel in quantize.
-_FAST_MIN_SIZE = 4096
-
-
 @dataclass(frozen=True)
 class FloatFormat(Format):
     """A binary floating-point format.
@@ -177,7 +173,7 @@ class FloatFormat(Format):
         fixed = np.where((kept & payload_mask) == 0, kept | (one << shift), kept)
         return np.isnan(arr), fixed
 
-    def _quantize_array(self, arr: np.ndarray) -> np.ndarray:
+    def _reference_quantize(self, arr: np.ndarray) -> np.ndarray:
         """The numpy reference rounding of a float32/float64 array (same dtype out)."""
         with np.errstate(invalid="ignore", over="ignore"):
             res = np.asarray(self._round_finite(arr.astype(np.float64))).astype(arr.dtype)
@@ -185,32 +181,6 @@ class FloatFormat(Format):
         if nan.any():
             res.view(bits.dtype)[nan] = bits[nan]
         return res
-
-    def quantize(self, x):
-        """Round ``x`` to the format (rounding, flush, overflow as configured), exactly once.
-
-        Parameters
-        ----------
-        x : array_like or scalar
-            float32/float64 arrays keep their dtype; other reals are read as float64.
-
-        Returns
-        -------
-        Representable values in the input's dtype. See the module docstring for NaN, inf and −0.
-        """
-        arr, restore = as_real_array(x)
-        if arr.dtype == np.float32 and arr.size >= _FAST_MIN_SIZE and self._is_ieee_half():
-            from . import kernels
-
-            flat = np.ascontiguousarray(arr).reshape(-1)
-            out = np.empty_like(flat)
-            kernels.q16_array(flat, out)
-            return restore(out.reshape(arr.shape))
-        return restore(self._quantize_array(arr))
-
-    def _is_ieee_half(self) -> bool:
-        return (self.exp_bits, self.man_bits, self.bias, self.denormals, self.rounding, self.overflow) == (
-            5, 10, 15, True, NEAREST_EVEN, "inf")
 
     # --- codes ------------------------------------------------------------------------------
 

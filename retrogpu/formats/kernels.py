@@ -11,6 +11,8 @@ All kernels are ``cache=True`` and use no fastmath.
 - ``q16(x) -> float32``: IEEE binary16 rounding of one float32 (integer bit operations, the same
   bits as numpy's ``astype(float16).astype(float32)``, NaN payloads included).
 - ``q16_array(x, out)``: ``q16`` over 1-D float32 arrays, in parallel.
+- ``quantize_array(x, out, row)``: ``quantize_inplace``'s rounding from ``x`` into ``out`` (1-D,
+  same dtype), in parallel; what ``fmt.quantize`` uses for large arrays.
 
 ``quantize_scalar(x, fmt.kernel_row())`` equals ``fmt.quantize(np.float64(x))`` bit for bit.
 """
@@ -27,7 +29,7 @@ from numba.extending import intrinsic, overload
 from .base import (KIND_FIXED, ROW_DENORMALS, ROW_EMAX, ROW_EMIN, ROW_HI, ROW_KIND, ROW_LEN, ROW_LO,
                    ROW_MAN_BITS, ROW_MAX_VALUE, ROW_MIN_NORMAL, ROW_OVERFLOW, ROW_ROUNDING, ROW_SCALE)
 
-__all__ = ["ROW_LEN", "quantize_scalar", "quantize_inplace", "q16", "q16_array"]
+__all__ = ["ROW_LEN", "quantize_scalar", "quantize_inplace", "quantize_array", "q16", "q16_array"]
 
 # Exact-product constants (see `retrogpu.formats.fixed`).
 _SPLIT = 134217729.0  # 2**27 + 1, Veltkamp's split for float64
@@ -328,3 +330,39 @@ def q16_array(x, out):
     """``out[i] = q16(x[i])`` for 1-D float32 arrays (``out`` may be ``x``), in parallel."""
     for i in prange(x.shape[0]):
         out[i] = q16(x[i])
+
+
+# --- parallel whole-array rounding (fmt.quantize on large arrays) -----------------------------
+
+@njit(cache=True, parallel=True)
+def _par_fixed(x, out, scale, lo, hi, mode):
+    box = np.empty(1, dtype=out.dtype)
+    box[0] = scale
+    s = box[0]
+    for i in prange(x.shape[0]):
+        out[i] = _fixed_code(np.float64(x[i]), scale, lo, hi, mode)
+        out[i] = out[i] / s
+
+
+@njit(cache=True, parallel=True)
+def _par_float(x, out, man, emin, emax, mode, denorm, saturate, maxv, minnorm):
+    for i in prange(x.shape[0]):
+        v = x[i]
+        if v != v:
+            out[i] = _nan_payload(v, man)
+        else:
+            out[i] = _float_round(np.float64(v), man, emin, emax, mode, denorm, saturate, maxv, minnorm)
+
+
+def quantize_array(x, out, row):
+    """``out[:] = quantize(x)`` for 1-D contiguous arrays of one dtype (float32 or float64), in
+    parallel (numba threads); ``out`` may be ``x``. Bit-identical to `quantize_inplace`."""
+    if row[ROW_KIND] == KIND_FIXED:
+        _par_fixed(x, out, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]))
+        return
+    man, emin, emax = int(row[ROW_MAN_BITS]), int(row[ROW_EMIN]), int(row[ROW_EMAX])
+    mode, denorm, saturate = int(row[ROW_ROUNDING]), bool(row[ROW_DENORMALS]), bool(row[ROW_OVERFLOW])
+    if x.dtype == np.float32 and (man, emin, emax, mode, denorm, saturate) == (10, -14, 15, 0, True, False):
+        q16_array(x, out)
+        return
+    _par_float(x, out, man, emin, emax, mode, denorm, saturate, row[ROW_MAX_VALUE], row[ROW_MIN_NORMAL])

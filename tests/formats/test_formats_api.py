@@ -74,6 +74,11 @@ def test_scalars_shapes_and_dtypes():
         assert fmt.decode(fmt.encode(x)).dtype == np.float64
     big = np.linspace(0, 1, 70_000, dtype=np.float32).reshape(7, 10_000)  # the numba path keeps the shape
     assert FP16.quantize(big).shape == big.shape
+    small = np.linspace(0, 1, 10)
+    out = np.empty_like(small)
+    assert UNORM8.quantize(small, out=out) is out and np.array_equal(out, UNORM8.quantize(small))
+    with pytest.raises(FormatError):
+        UNORM8.quantize(small, out=np.empty(10, np.float32))
     with pytest.raises(FormatError):
         FP16.quantize(np.array([1 + 2j]))
     with pytest.raises(FormatError):

@@ -29,7 +29,7 @@ def assert_same_bits32(got, want, x):
 def all_paths32(x32):
     """FP16 on float32 through every path: the public API (numba q16_array for big arrays),
     the numpy reference, quantize_inplace, and q16 one value at a time (a sample)."""
-    out = {"quantize": FP16.quantize(x32), "reference": FP16._quantize_array(x32)}
+    out = {"quantize": FP16.quantize(x32), "reference": FP16._reference_quantize(x32)}
     buf = x32.copy()
     kernels.quantize_inplace(buf, FP16.kernel_row())
     out["quantize_inplace"] = buf

@@ -43,7 +43,7 @@ def test_scalar_and_inplace_match_quantize(name, data):
     row = fmt.kernel_row()
     xs = data.draw(st.lists(reals_for(fmt), min_size=1, max_size=8), label="xs")
     x64 = np.array(xs, dtype=np.float64)
-    want64 = fmt.quantize(x64)
+    want64 = fmt._reference_quantize(x64)
     got_scalar = np.array([kernels.quantize_scalar(v, row) for v in x64])
     assert np.array_equal(bits(got_scalar), bits(want64)), (xs, got_scalar, want64)
     buf = x64.copy()
@@ -53,7 +53,7 @@ def test_scalar_and_inplace_match_quantize(name, data):
     x32 = np.array(data.draw(st.lists(reals_for(fmt, width=32), min_size=1, max_size=8)), dtype=np.float32)
     buf32 = x32.copy()
     kernels.quantize_inplace(buf32, row)
-    ref = fmt._quantize_array(x32) if isinstance(fmt, FloatFormat) else fmt.quantize(x32)
+    ref = fmt._reference_quantize(x32)
     assert np.array_equal(bits(buf32), bits(ref)), (x32, buf32, ref)
 
 
@@ -69,12 +69,20 @@ def test_inplace_matches_quantize_on_large_tiles(name):
     ])
     buf = x.copy()
     kernels.quantize_inplace(buf, fmt.kernel_row())
-    assert np.array_equal(bits(buf), bits(fmt.quantize(x)))
+    ref64 = fmt._reference_quantize(x)
+    assert np.array_equal(bits(buf), bits(ref64))
+    # the public quantize on large arrays (parallel kernel), fresh and into a reused buffer
+    assert np.array_equal(bits(fmt.quantize(x)), bits(ref64))
+    out = np.empty_like(x)
+    assert fmt.quantize(x, out=out) is out and np.array_equal(bits(out), bits(ref64))
     x32 = rng.integers(0, 2**32, n, dtype=np.uint64).astype(np.uint32).view(np.float32)
     buf32 = x32.copy()
     kernels.quantize_inplace(buf32, fmt.kernel_row())
-    ref = fmt._quantize_array(x32) if isinstance(fmt, FloatFormat) else fmt.quantize(x32)
+    ref = fmt._reference_quantize(x32)
     assert np.array_equal(bits(buf32), bits(ref))
+    assert np.array_equal(bits(fmt.quantize(x32)), bits(ref))
+    kernels.quantize_array(x32, x32, fmt.kernel_row())  # in place
+    assert np.array_equal(bits(x32), bits(ref))
 
 
 def test_custom_formats_use_the_same_kernel():
@@ -85,7 +93,8 @@ def test_custom_formats_use_the_same_kernel():
     for fmt in (odd, fp8):
         buf = x.copy()
         kernels.quantize_inplace(buf, fmt.kernel_row())
-        assert np.array_equal(bits(buf), bits(fmt.quantize(x)))
+        assert np.array_equal(bits(buf), bits(fmt._reference_quantize(x)))
+        assert np.array_equal(bits(fmt.quantize(x)), bits(buf))
     assert fp8.quantize(1e9) == fp8.max_value and fp8.quantize(-np.inf) == -np.inf
 
 
