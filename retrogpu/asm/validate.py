@@ -75,7 +75,11 @@ def texture_dim(source, sampler: int) -> str:
 
 
 def read_channels(ins, k, source) -> str:
-    """The channels of the register named by source ``k`` that ``ins`` reads."""
+    """The channels (in xyzw order) of the register named by source ``k`` that ``ins`` reads."""
+    return "".join(ch for ch in "xyzw" if ch in _read_channels(ins, k, source))
+
+
+def _read_channels(ins, k, source) -> str:
     s = ins.srcs[k]
     sw, name = s.swizzle, ins.mnemonic
     mask = ins.dst.mask if ins.dst is not None else "xyzw"
@@ -142,9 +146,6 @@ def validate(source) -> None:
         _modifiers(c, ins)
         _masks(c, ins)
         _swizzles(c, ins)
-        # --- co-issue
-        if ins.coissue:
-            _coissue(c, ins_list, i)
         # --- ordering
         if row.kind == "tex":
             if seen_arith.get(p) and v <= T.V14:
@@ -244,7 +245,9 @@ def _texld14(c, ins, p, ph, i, selectors, written_p1):
 def _structure(c, ins_list, ph):
     seen_instr = False
     n_phase = 0
-    for ins in ins_list:
+    for i, ins in enumerate(ins_list):
+        if ins.coissue:
+            _coissue(c, ins_list, i)
         if ins.row.kind == "decl":
             if seen_instr:
                 c.fail("def-first", f"{ins.mnemonic} after an instruction", ins,
