@@ -56,7 +56,9 @@ def display_steps(emulated, ideal) -> np.ndarray:
     if not np.all(np.isfinite(i)):
         raise Error("the ideal image has non-finite values")
     best = _unorm8().quantize(np.clip(i, 0.0, 1.0))
-    return np.abs(e - best) * DISPLAY_STEPS
+    # Display images decoded to float32 hold k/255 to within 2^-24 relative (≤ 1.5e-5 steps):
+    # round that noise away.
+    return np.round(np.abs(e - best) * DISPLAY_STEPS, 4)
 
 
 def summarize(steps) -> DisplayError:

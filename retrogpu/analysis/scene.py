@@ -30,7 +30,7 @@ def load_scene(path=None) -> np.ndarray:
     retrogpu.ImageFileError
         If the file cannot be read (raised by `retrogpu.io.read_image`).
     retrogpu.Error
-        If the image is not RGB(A) or holds negative or non-finite radiance.
+        If the image is not RGB(A) or holds non-finite values. Negative values read as 0.
     """
     from .. import io as rio
 
@@ -44,9 +44,9 @@ def load_scene(path=None) -> np.ndarray:
     a = np.ascontiguousarray(a[:, :, :3])
     if not np.all(np.isfinite(a)):
         raise Error(f"{p}: the scene has non-finite values")
-    if np.any(a < 0):
-        raise Error(f"{p}: the scene has negative radiance")
-    return a
+    # Lossy EXR compression (DWAB, as in the built-in map) leaves a few tiny negatives (3 texels
+    # of about -3e-6 in studio.exr); radiance is non-negative, so they read as 0.
+    return np.maximum(a, 0.0)
 
 
 def parse_size(text: str) -> tuple[int, int]:
