@@ -122,24 +122,17 @@ def link(ts, rc, filename: str = "<shader>") -> Program:
 
 
 def check_profile(program: Program, profile) -> None:
-    """Raise ``ProfileError`` if ``program`` needs combiner hardware ``profile`` lacks.
-
-    Reads the profile fields ``general_combiners`` (count), ``texture_shaders`` and
-    ``per_stage_constants`` (bools); a profile without a field is taken to have no limit.
-    """
-    src = program.source
-    if not isinstance(src, LinkedSource) and program.isa != "ts":
+    """Raise ``ProfileError`` if ``program`` needs hardware ``profile`` (a Profile or its name)
+    lacks: more general combiners than ``max_general_combiners``, per-stage constants, texture
+    shaders. ``assign_formats`` (and so every draw) makes the same check."""
+    from ..formats.profiles import resolve
+    prof = resolve(profile)
+    if program.isa == "ts":
+        if not prof.texture_shaders:
+            raise ProfileError(f"profile {prof.name!r} has no texture shaders (NV_texture_shader needs NV2x)")
         return
-    name = getattr(profile, "name", str(profile))
-    n_max = getattr(profile, "general_combiners", None)
-    if isinstance(src, LinkedSource):
-        if n_max is not None and src.general_count > n_max:
-            raise ProfileError(f"profile {name} has {n_max} general combiners; the program uses "
-                               f"{src.general_count}")
-        if src.uses_stage_constants and getattr(profile, "per_stage_constants", True) is False:
-            raise ProfileError(f"profile {name} has no per-stage constants (NV_register_combiners2); "
-                               "the program defines constants inside a general combiner")
-    uses_ts = program.isa == "ts" or (isinstance(src, LinkedSource) and src.uses_texture_shader)
-    if uses_ts and getattr(profile, "texture_shaders", True) is False:
-        raise ProfileError(f"profile {name} has no texture shaders (NV_texture_shader needs NV2x); "
+    prof.check_program(program)
+    src = program.source
+    if isinstance(src, LinkedSource) and src.uses_texture_shader and not prof.texture_shaders:
+        raise ProfileError(f"profile {prof.name!r} has no texture shaders (NV_texture_shader needs NV2x); "
                            "the program uses !!TS1.0")

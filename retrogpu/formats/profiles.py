@@ -431,11 +431,18 @@ class _CombinerOnlyProfile(Profile):
     !!TS1.0 (texture-address ops, ``unit="texaddr"``) is refused."""
 
     def check_program(self, program) -> None:
+        from ..ir.program import STATE_BUMPENV, STATE_BUMPLUM, File
         super().check_program(program)
         if program.isa == "rc" and not self.texture_shaders and \
                 any(ins.attr("unit") == "texaddr" for ins in program.instrs):
             raise ProfileError(f"profile {self.name!r} ({self.description}) has no texture shaders "
                                "(NV_texture_shader needs NV2x); the program uses !!TS1.0")
+        if program.isa == "d3d7" and not self.texture_shaders and \
+                any(s.reg.file is File.STATE and STATE_BUMPENV <= s.reg.index < STATE_BUMPLUM
+                    for ins in program.instrs for s in ins.srcs):
+            # FOLK: environment-mapped bump mapping (D3DTOP_BUMPENVMAP) first came to NVIDIA with NV20.
+            raise ProfileError(f"profile {self.name!r} ({self.description}) has no BUMPENVMAP "
+                               "(environment-mapped bump mapping needs NV2x)")
 
 
 NV10 = _CombinerOnlyProfile(

@@ -149,3 +149,19 @@ def test_device_set_texture_stage():
         dev.set_texture_stage(2, colorop="NOPE")
     with pytest.raises(rg.DeviceError):
         dev.set_texture_stage(99, colorop="ADD")
+
+
+def test_check_profile_and_nv10_bump():
+    from retrogpu.combiners import check_profile, lower_stages
+    from retrogpu.ir.assign import assign_formats
+    ts = parse(SLIDE13_TS)
+    with pytest.raises(rg.ProfileError, match="texture shaders"):
+        check_profile(ts, "nv10")
+    check_profile(ts, "nv20")
+    with pytest.raises(rg.ProfileError, match="general combiners"):
+        check_profile(parse("!!RC1.0\n" + "{ rgb { spare0 = col0; } }\n" * 3 + "out.rgb = spare0;"), "nv10")
+    bump = lower_stages([dict(colorop="BUMPENVMAP"), dict(colorop="SELECTARG1")])
+    with pytest.raises(rg.ProfileError, match="BUMPENVMAP"):
+        assign_formats(bump, "nv10")
+    assign_formats(bump, "nv20")
+    assign_formats(lower_stages([dict(colorop="MODULATE2X")]), "nv10")
