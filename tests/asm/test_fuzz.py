@@ -1,0 +1,88 @@
+"""Fuzzing: random text and random DWORD streams raise only retrogpu.Error subclasses, quickly."""
+
+import time
+
+import numpy as np
+from hypothesis import given, strategies as st
+
+import retrogpu
+from retrogpu.testing import programs
+
+WORDS = ["ps_1_1", "ps.1.4", "ps_2_0", "ps_1_3", "mov", "add", "texm3x2pad", "texm3x2tex", "tex",
+         "texld", "texldp", "texcrd", "cnd", "cmp", "def", "dcl", "dcl_2d", "phase", "bem", "sincos",
+         "m4x4", "mul_x2_sat", "mad_pp", "nrm", "texkill", "texbem", "r0", "r1", "r12", "t0", "t3",
+         "v0", "c0", "c31", "s0", "oC0", "oDepth", "r0.a", "t0_bx2", "-r1_bias", "1-v0", "r0_dz",
+         "t1_dw.xyw", ".xyz", ".rgba", "_abs", "+", ",", " ", "\n", "//", ";", "/*", "*/", "1.5",
+         "-0", "1e40", "nan", "0x10", "99999999999", "\t", "_x8", "_centroid", ".q", "..", "-"]
+
+
+def _check(source):
+    start = time.perf_counter()
+    try:
+        program = retrogpu.shader(source)
+    except retrogpu.Error:
+        pass
+    else:   # whatever was accepted prints and encodes
+        program.to_text()
+        program.to_bytecode()
+    assert time.perf_counter() - start < 1.0
+
+
+@given(st.lists(st.sampled_from(WORDS), max_size=60).map("".join))
+def test_random_token_soup(text):
+    _check(text)
+
+
+@given(st.sampled_from(["ps_1_1\n", "ps_1_4\n", "ps_2_0\n", ""]), st.text(max_size=200))
+def test_random_unicode_text(head, text):
+    _check(head + text)
+
+
+@given(st.lists(st.integers(0, 2**32 - 1), max_size=64),
+       st.sampled_from([None, 0xFFFF0101, 0xFFFF0103, 0xFFFF0104, 0xFFFF0200]))
+def test_random_dword_streams(words, version):
+    _check(([version] if version else []) + words)
+    _check(np.array(([version] if version else []) + words, dtype=np.uint32))
+    _check(np.array(words, dtype=np.uint32).tobytes()[: max(0, 4 * len(words) - 1)])
+
+
+@given(st.data())
+def test_mutated_valid_bytecode(data):
+    version = data.draw(st.sampled_from([(1, 1), (1, 2), (1, 3), (1, 4), (2, 0)]))
+    words = retrogpu.shader(data.draw(programs(version))).to_bytecode().tolist()
+    for _ in range(data.draw(st.integers(1, 4))):
+        i = data.draw(st.integers(0, len(words) - 1))
+        bit = data.draw(st.integers(0, 31))
+        words[i] ^= 1 << bit
+    if data.draw(st.booleans()):
+        words = words[:data.draw(st.integers(0, len(words)))]
+    _check(words)
+
+
+@given(st.data())
+def test_mutated_valid_text(data):
+    version = data.draw(st.sampled_from([(1, 1), (1, 2), (1, 3), (1, 4), (2, 0)]))
+    text = data.draw(programs(version))
+    i = data.draw(st.integers(0, len(text)))
+    j = data.draw(st.integers(i, min(len(text), i + 8)))
+    _check(text[:i] + data.draw(st.sampled_from(WORDS)) + text[j:])
+
+
+def test_odd_inputs_raise_retrogpu_errors():
+    for bad in ([], [0xFFFE0101, 0xFFFF], [-1], [2**32], [1.5], b"\x00\x01", None, 3.0,
+                np.zeros((2, 2), np.uint32), [0xFFFF0101, 0x0FFFFFFE], "   ", "ps_9_9"):
+        try:
+            retrogpu.shader(bad)
+        except retrogpu.Error as e:
+            assert str(e)
+        else:
+            raise AssertionError(f"{bad!r} was accepted")
+
+
+def test_a_huge_listing_fails_fast():
+    start = time.perf_counter()
+    try:
+        retrogpu.shader("ps_1_1\n" + "mov r0, v0\n" * 20000)
+    except retrogpu.ShaderValidationError as e:
+        assert e.rule == "slots-arith" and e.line == 10
+    assert time.perf_counter() - start < 1.0
