@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import FormatError
-from .base import (KIND_FIXED, NEAREST_EVEN, NEAREST_UP, ROUNDING_CODES, ROW_HI, ROW_KIND, ROW_LEN, ROW_LO,
+from .base import (FAST_MIN_SIZE, KIND_FIXED, NEAREST_EVEN, NEAREST_UP, ROUNDING_CODES, ROW_HI, ROW_KIND, ROW_LEN, ROW_LO,
                    ROW_ROUNDING, ROW_SCALE, TRUNCATE, Format, as_code_array, as_real_array)
 
 # Veltkamp's splitting constant for float64, 2**27 + 1.
@@ -194,6 +194,15 @@ class FixedFormat(Format):
         """The integer codes of ``x`` (int32; signed formats give the signed integer whose
         ``bits``-wide two's complement is the stored pattern)."""
         arr, restore = as_real_array(x)
+        if arr.size >= FAST_MIN_SIZE:
+            from . import kernels
+
+            out = np.empty(arr.size, dtype=np.int32)
+            kernels.encode_array(np.ascontiguousarray(arr).reshape(-1), out, self.kernel_row(), self.bits)
+            return out.reshape(arr.shape)
+        return self._reference_encode(arr)
+
+    def _reference_encode(self, arr: np.ndarray):
         codes = self._codes(arr).astype(np.int32)
         return codes[()] if codes.ndim == 0 else codes
 

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import FormatError
-from .base import (KIND_FLOAT, NEAREST_EVEN, OVERFLOW_CODES, ROUNDING_CODES, ROW_DENORMALS, ROW_EMAX, ROW_EMIN,
+from .base import (FAST_MIN_SIZE, KIND_FLOAT, NEAREST_EVEN, OVERFLOW_CODES, ROUNDING_CODES, ROW_DENORMALS, ROW_EMAX, ROW_EMIN,
                    ROW_KIND, ROW_LEN, ROW_MAN_BITS, ROW_MAX_VALUE, ROW_MIN_NORMAL, ROW_OVERFLOW, ROW_ROUNDING,
                    TRUNCATE, Format, as_code_array, as_real_array)
 
@@ -192,6 +192,15 @@ class FloatFormat(Format):
     def encode(self, x):
         """Bit patterns (sign, exponent, mantissa) of the quantized ``x``, as uint16/uint32."""
         arr, _ = as_real_array(x)
+        if arr.size >= FAST_MIN_SIZE:
+            from . import kernels
+
+            out = np.empty(arr.size, dtype=self.code_dtype)
+            kernels.encode_array(np.ascontiguousarray(arr).reshape(-1), out, self.kernel_row(), self.bits)
+            return out.reshape(arr.shape)
+        return self._reference_encode(arr)
+
+    def _reference_encode(self, arr: np.ndarray):
         with np.errstate(invalid="ignore"):
             q = self._round_finite(arr.astype(np.float64))
         m = self.man_bits
@@ -234,6 +243,15 @@ class FloatFormat(Format):
         c = as_code_array(codes)
         if c.size and (c.min() < 0 or c.max() >= 2**self.bits):
             raise FormatError(f"{self.name}: codes must be in [0, 2**{self.bits}), got [{c.min()}, {c.max()}]")
+        if c.size >= FAST_MIN_SIZE:
+            from . import kernels
+
+            out = np.empty(c.size, dtype=np.float64)
+            kernels.decode_array(np.ascontiguousarray(c).reshape(-1), out, self.kernel_row(), self.bits)
+            return out.reshape(c.shape)
+        return self._reference_decode(c)
+
+    def _reference_decode(self, c: np.ndarray):
         m = self.man_bits
         sign = (c >> (self.bits - 1)) & 1
         expf = (c >> m) & (2**self.exp_bits - 1)

@@ -13,6 +13,8 @@ All kernels are ``cache=True`` and use no fastmath.
 - ``q16_array(x, out)``: ``q16`` over 1-D float32 arrays, in parallel.
 - ``quantize_array(x, out, row)``: ``quantize_inplace``'s rounding from ``x`` into ``out`` (1-D,
   same dtype), in parallel; what ``fmt.quantize`` uses for large arrays.
+- ``encode_array(x, out, row, nbits)`` / ``decode_array(codes, out, row, nbits)``: the same for
+  ``fmt.encode`` / ``fmt.decode`` (decode: float formats only).
 
 ``quantize_scalar(x, fmt.kernel_row())`` equals ``fmt.quantize(np.float64(x))`` bit for bit.
 """
@@ -29,7 +31,8 @@ from numba.extending import intrinsic, overload
 from .base import (KIND_FIXED, ROW_DENORMALS, ROW_EMAX, ROW_EMIN, ROW_HI, ROW_KIND, ROW_LEN, ROW_LO,
                    ROW_MAN_BITS, ROW_MAX_VALUE, ROW_MIN_NORMAL, ROW_OVERFLOW, ROW_ROUNDING, ROW_SCALE)
 
-__all__ = ["ROW_LEN", "quantize_scalar", "quantize_inplace", "quantize_array", "q16", "q16_array"]
+__all__ = ["ROW_LEN", "quantize_scalar", "quantize_inplace", "quantize_array", "encode_array", "decode_array",
+           "q16", "q16_array"]
 
 # Exact-product constants (see `retrogpu.formats.fixed`).
 _SPLIT = 134217729.0  # 2**27 + 1, Veltkamp's split for float64
@@ -366,3 +369,110 @@ def quantize_array(x, out, row):
         q16_array(x, out)
         return
     _par_float(x, out, man, emin, emax, mode, denorm, saturate, row[ROW_MAX_VALUE], row[ROW_MIN_NORMAL])
+
+
+# --- codes: encode / decode of whole arrays (fmt.encode / fmt.decode on large arrays) --------
+
+@njit(cache=True, parallel=True)
+def _enc_fixed(x, out, scale, lo, hi, mode):
+    for i in prange(x.shape[0]):
+        out[i] = np.int64(_fixed_code(np.float64(x[i]), scale, lo, hi, mode))
+
+
+@njit(cache=True)
+def _nan_code64(v, man, top, nbits):
+    u = _f64_bits(v)
+    payload = (u & _F64_MAN) >> (52 - man)
+    if payload == 0:
+        payload = 1
+    return (((u >> 63) & 1) << (nbits - 1)) | (top << man) | payload
+
+
+@njit(cache=True)
+def _nan_code32(v, man, top, nbits):
+    u = np.int64(_f32_bits(v)) & 0xFFFFFFFF
+    payload = (u & _F32_MAN) >> (23 - man)
+    if payload == 0:
+        payload = 1
+    return ((u >> 31) << (nbits - 1)) | (top << man) | payload
+
+
+def _nan_code(v, man, top, nbits):  # pragma: no cover - replaced by the overload in njit code
+    raise NotImplementedError
+
+
+@overload(_nan_code)
+def _nan_code_impl(v, man, top, nbits):
+    if v == types.float32:
+        return lambda v, man, top, nbits: _nan_code32(v, man, top, nbits)
+    return lambda v, man, top, nbits: _nan_code64(v, man, top, nbits)
+
+
+@njit(cache=True)
+def _float_code(r, man, emin, bias, top, nbits):
+    """The bit pattern of a representable, non-NaN float64 ``r``."""
+    u = _f64_bits(r)
+    sign = ((u >> 63) & 1) << (nbits - 1)
+    ab = u & _F64_ABS
+    if ab == 0:
+        return sign
+    if ab == _F64_EXP_ALL:
+        return sign | (top << man)
+    exp = (ab >> 52) - 1023
+    if exp >= emin:
+        return sign | ((exp + bias) << man) | ((ab & _F64_MAN) >> (52 - man))
+    scale = _bits_f64(np.int64(1023 + man - emin) << 52)
+    return sign | np.int64(abs(r) * scale)
+
+
+@njit(cache=True, parallel=True)
+def _enc_float(x, out, man, emin, emax, mode, denorm, saturate, maxv, minnorm, nbits):
+    bias = 1 - emin
+    top = emax + bias + 1
+    for i in prange(x.shape[0]):
+        v = x[i]
+        if v != v:
+            out[i] = _nan_code(v, man, top, nbits)
+        else:
+            r = _float_round(np.float64(v), man, emin, emax, mode, denorm, saturate, maxv, minnorm)
+            out[i] = _float_code(r, man, emin, bias, top, nbits)
+
+
+@njit(cache=True, parallel=True)
+def _dec_float(codes, out, man, emin, emax, denorm, nbits):
+    bias = 1 - emin
+    top = emax + bias + 1
+    ebits = nbits - 1 - man
+    sub_scale = _bits_f64(np.int64(1023 + emin - man) << 52)
+    for i in prange(codes.shape[0]):
+        c = np.int64(codes[i])
+        neg = ((c >> (nbits - 1)) & 1) == 1
+        expf = (c >> man) & ((np.int64(1) << ebits) - 1)
+        manf = c & ((np.int64(1) << man) - 1)
+        if expf == top:
+            b = _F64_EXP_ALL | (manf << (52 - man))
+            if neg:
+                b |= _F64_SIGN
+            out[i] = _bits_f64(b)
+            continue
+        if expf == 0:
+            v = manf * sub_scale if denorm else 0.0
+        else:
+            v = _bits_f64(((expf - bias + 1023) << 52) | (manf << (52 - man)))
+        out[i] = -v if neg else v
+
+
+def encode_array(x, out, row, nbits):
+    """``out[:] = encode(x)`` for 1-D contiguous float32/float64 ``x`` (``out``: int32 codes for
+    fixed point, uint16/uint32 bit patterns of ``nbits`` for floats), in parallel."""
+    if row[ROW_KIND] == KIND_FIXED:
+        _enc_fixed(x, out, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]))
+        return
+    _enc_float(x, out, int(row[ROW_MAN_BITS]), int(row[ROW_EMIN]), int(row[ROW_EMAX]), int(row[ROW_ROUNDING]),
+               bool(row[ROW_DENORMALS]), bool(row[ROW_OVERFLOW]), row[ROW_MAX_VALUE], row[ROW_MIN_NORMAL], nbits)
+
+
+def decode_array(codes, out, row, nbits):
+    """``out[:] = decode(codes)`` (float64) for 1-D contiguous bit patterns of a float format."""
+    _dec_float(codes, out, int(row[ROW_MAN_BITS]), int(row[ROW_EMIN]), int(row[ROW_EMAX]),
+               bool(row[ROW_DENORMALS]), nbits)

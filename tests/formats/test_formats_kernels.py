@@ -113,3 +113,27 @@ def test_q16_and_q16_array_in_place():
     kernels.q16_array(buf, buf)  # out may alias x
     assert np.array_equal(bits(buf), bits(want))
     assert FP16.quantize(x).dtype == np.float32
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_encode_decode_arrays_match_reference(name):
+    fmt = ALL[name]
+    rng = np.random.default_rng(len(name))
+    n = 50_000
+    x = np.concatenate([
+        rng.integers(0, 2**64, n, dtype=np.uint64).view(np.float64),
+        np.exp(rng.uniform(-60, 60, n)) * rng.choice([-1, 1], n),
+        rng.uniform(fmt.min_value - 1, fmt.max_value + 1, n),
+        [0.0, -0.0, np.inf, -np.inf, fmt.max_value, fmt.min_value, fmt.min_subnormal],
+    ])
+    x32 = np.concatenate([rng.integers(0, 2**32, n, dtype=np.uint64).astype(np.uint32).view(np.float32),
+                          rng.uniform(-2, 2, n).astype(np.float32)])
+    for arr in (x, x32):
+        codes = fmt.encode(arr)  # the parallel numba path (large array)
+        ref = fmt._reference_encode(arr)
+        assert codes.dtype == ref.dtype and codes.shape == arr.shape
+        assert np.array_equal(codes, ref)
+    if isinstance(fmt, FloatFormat):
+        codes = rng.integers(0, 2**fmt.bits, 200_000)
+        got, want = fmt.decode(codes), fmt._reference_decode(codes)
+        assert np.array_equal(bits(got), bits(want))
