@@ -123,6 +123,9 @@ def decode(data, filename: str = "<shader>") -> ShaderSource:
                 raise _err(f"malformed comment token 0x{tok:08x}", filename, line, pos)
             pos += 1 + ((tok >> T.COMMENT_LEN_SHIFT) & T.COMMENT_LEN_MASK)
             continue
+        if len(instructions) >= T.MAX_INSTRUCTIONS:
+            raise _err(f"more than {T.MAX_INSTRUCTIONS} instructions", filename, line, pos,
+                       rule="listing-size", legal="pixel shaders of ps_1_1-ps_2_0 hold ~200 at most")
         if tok & T.PARAM_BIT:
             raise _err(f"expected an instruction token, got parameter token 0x{tok:08x}",
                        filename, line, pos)

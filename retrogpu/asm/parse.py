@@ -201,6 +201,9 @@ def parse(text: str, filename: str = "<shader>") -> ShaderSource:
         if version is None:
             version = parse_version(stripped, filename, lineno, col)
             continue
+        if len(instructions) >= T.MAX_INSTRUCTIONS:
+            raise _err(f"more than {T.MAX_INSTRUCTIONS} instructions", filename, lineno, col,
+                       rule="listing-size", legal="pixel shaders of ps_1_1-ps_2_0 hold ~200 at most")
         instructions.append(_parse_instruction(stripped, version, filename, lineno, col))
     if version is None:
         raise _err("empty listing: no version line", filename, 1, 1, rule="version",

@@ -75,7 +75,7 @@ ROWS: tuple[Row, ...] = (
     Row("def", 81, "F", V11, V20, 0, "def", "decl"),
     Row("dcl", 31, "L", V20, V20, 0, "dcl", "decl"),
     Row("phase", 0xFFFD, "", V14, V14, 0, "phase", "phase"),
-    Row("nop", 0, "", V11, V20, 0, "nop", "nop"),
+    Row("nop", 0, "", V11, V20, lambda v: 1 if v >= V20 else 0, "nop", "nop"),  # [DOC] 0 in 1.x
     # arithmetic, every version
     Row("mov", 1, "DS", V11, V20, 1, "MOV"),
     Row("add", 2, "DSS", V11, V20, 1, "ADD"),
@@ -193,6 +193,10 @@ READ_PORTS = {
 
 # Instruction slots: (texture, arithmetic) [DOC "Counting Instructions"; ps_1_4 is per phase].
 SLOTS = {V11: (4, 8), V12: (4, 8), V13: (4, 8), V14: (6, 8), V20: (32, 64)}
+# Unverified: the runtime's own bound on listing length is not documented. No ps_1_1-ps_2_0
+# program holds more than ~200 instructions (96 slots + declarations); we refuse more than this
+# many so that every input, however long, is answered quickly.
+MAX_INSTRUCTIONS = 4096
 DEPENDENT_READ_LEVELS = 4       # ps_2_0: at most third-order dependent = 4 levels of reads [DOC]
 SAMPLERS_1X = {V11: 4, V12: 4, V13: 4, V14: 6}
 

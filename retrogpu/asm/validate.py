@@ -132,7 +132,13 @@ def validate(source) -> None:
     written_p1 = set()           # ps_1_4: temporaries whose xyz phase 1 wrote
     for i, ins in enumerate(ins_list):
         row, name, p = ins.row, ins.mnemonic, ph[i]
-        if row.kind in ("decl", "phase", "nop"):
+        if row.kind == "nop":
+            arith_slots[p] = arith_slots.get(p, 0) + row.cost(v)
+            if arith_slots[p] > T.SLOTS[v][1]:
+                c.fail("slots-arith", f"more than {T.SLOTS[v][1]} arithmetic instruction slots", ins,
+                       f"{T.vname(v)} allows {T.SLOTS[v][1]}; nop costs {row.cost(v)}")
+            continue
+        if row.kind in ("decl", "phase"):
             if name == "phase":
                 written_p1.update(k for (f, k), ch in written.items() if f == "r" and set("xyz") <= ch)
             if name == "def":

@@ -79,10 +79,13 @@ def test_odd_inputs_raise_retrogpu_errors():
             raise AssertionError(f"{bad!r} was accepted")
 
 
-def test_a_huge_listing_fails_fast():
-    start = time.perf_counter()
-    try:
-        retrogpu.shader("ps_1_1\n" + "mov r0, v0\n" * 20000)
-    except retrogpu.ShaderValidationError as e:
-        assert e.rule == "slots-arith" and e.line == 10
-    assert time.perf_counter() - start < 1.0
+def test_huge_inputs_fail_fast():
+    for source in ("ps_1_1\n" + "nop\n" * 20000, [0xFFFF0101] + [0] * 200000 + [0xFFFF]):
+        start = time.perf_counter()
+        try:
+            retrogpu.shader(source)
+        except retrogpu.ShaderSyntaxError as e:
+            assert e.rule == "listing-size" and e.line == 4098
+        else:
+            raise AssertionError("accepted")
+        assert time.perf_counter() - start < 1.0
