@@ -25,7 +25,7 @@ _FILTER, _MIP, _AU, _AV = ROW.FILTER, ROW.MIP, ROW.AU, ROW.AV
 _BR, _BIAS, _WBITS = ROW.BR, ROW.BIAS, ROW.WBITS
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _address(i, n, mode):
     # returns (index, border?)
     if mode == 1:  # wrap
@@ -44,7 +44,7 @@ def _address(i, n, mode):
     return min(max(j, 0), n - 1), False
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sanitize(u):
     if np.isnan(u):
         return 0.0
@@ -55,16 +55,24 @@ def _sanitize(u):
     return u
 
 
-@njit(cache=True)
-def _fetch(data, off, w, h, i, j, row, k):
-    ii, bi = _address(i, w, int(row[_AU]))
-    jj, bj = _address(j, h, int(row[_AV]))
+@njit(cache=True, inline="always")
+def _tap(off, w, h, i, j, au, av):
+    # flat texel index of tap (i, j) after the address modes, or -1 for the border colour
+    ii, bi = _address(i, w, au)
+    jj, bj = _address(j, h, av)
     if bi or bj:
+        return -1
+    return off + jj * w + ii
+
+
+@njit(cache=True, inline="always")
+def _get(data, row, idx, k):
+    if idx < 0:
         return row[_BR + k]
-    return data[(off + jj * w + ii) * 4 + k]
+    return data[idx * 4 + k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lerp(p, q, w):
     if w == 0.0:
         return p
@@ -80,11 +88,12 @@ def _level_sample(data, meta, row, face, lvl, s, t, res):
     h = meta[base + 2]
     u = _sanitize(s * w)
     v = _sanitize(t * h)
+    au = int(row[_AU])
+    av = int(row[_AV])
     if int(row[_FILTER]) == 1:
-        i = int(np.floor(u))
-        j = int(np.floor(v))
+        idx = _tap(off, w, h, int(np.floor(u)), int(np.floor(v)), au, av)
         for k in range(4):
-            res[k] = _fetch(data, off, w, h, i, j, row, k)
+            res[k] = _get(data, row, idx, k)
         return
     x = u - 0.5
     y = v - 0.5
@@ -105,11 +114,15 @@ def _level_sample(data, meta, row, face, lvl, s, t, res):
         if b >= 1.0:
             j0 += 1
             b = 0.0
+    x00 = _tap(off, w, h, i0, j0, au, av)
+    x10 = _tap(off, w, h, i0 + 1, j0, au, av)
+    x01 = _tap(off, w, h, i0, j0 + 1, au, av)
+    x11 = _tap(off, w, h, i0 + 1, j0 + 1, au, av)
     for k in range(4):
-        t00 = _fetch(data, off, w, h, i0, j0, row, k)
-        t10 = _fetch(data, off, w, h, i0 + 1, j0, row, k)
-        t01 = _fetch(data, off, w, h, i0, j0 + 1, row, k)
-        t11 = _fetch(data, off, w, h, i0 + 1, j0 + 1, row, k)
+        t00 = _get(data, row, x00, k)
+        t10 = _get(data, row, x10, k)
+        t01 = _get(data, row, x01, k)
+        t11 = _get(data, row, x11, k)
         top = _lerp(t00, t10, a)
         bot = _lerp(t01, t11, a)
         res[k] = _lerp(top, bot, b)

@@ -284,8 +284,8 @@ class Texture:
                     offset += w * h
             data = np.ascontiguousarray(np.concatenate(parts), dtype=np.float64)
             meta = np.asarray(meta, dtype=np.int64)
-            data.setflags(write=False)
-            meta.setflags(write=False)
+            # Not marked read-only: numba kernels run ~20x slower on read-only array arguments
+            # (measured, numba 0.68). Treat them as read-only anyway.
             self._packed = (data, meta)
         return self._packed
 
