@@ -774,12 +774,19 @@ def _lower_final(f: Final, writes, b: Builder):
                             Src(_reg("col1", writes), "xyzw", (SrcMod.UNSIGNED,))),
                            attrs(unit="final"), note="color_sum = spare0 + col1"))
     b.emit(first)
+    ma, mb, mc, md = f.abcd()
     A, B, C, D = (_fsrc(m, writes, b, ef, cs) for m in f.abcd())
-    lerp = b.scratch()
-    b.emit([Instr(Op.LRP, Dst(lerp, "xyz"), (A, B, C), attrs(unit="final"), note="A*B + (1-A)*C")])
     # Hardware: fcoc.rgb = min(AB + (1-A)C + D, 1); every mapped input is >= 0, so sat == min(., 1).
-    second.append(Instr(Op.ADD, Dst(OUT, "xyz", sat=True), (Src(lerp), D), attrs(unit="final"),
-                        note="out.rgb"))
+    if ma == mb == mc == ZERO_U:
+        second.append(Instr(Op.MOV, Dst(OUT, "xyz", sat=True), (D,), attrs(unit="final"), note="out.rgb = D"))
+    elif md == ZERO_U:
+        second.append(Instr(Op.LRP, Dst(OUT, "xyz", sat=True), (A, B, C), attrs(unit="final"),
+                            note="out.rgb = A*B + (1-A)*C"))
+    else:
+        lerp = b.scratch()
+        b.emit([Instr(Op.LRP, Dst(lerp, "xyz"), (A, B, C), attrs(unit="final"), note="A*B + (1-A)*C")])
+        second.append(Instr(Op.ADD, Dst(OUT, "xyz", sat=True), (Src(lerp), D), attrs(unit="final"),
+                            note="out.rgb = lerp + D"))
     g = f.g()
     gs = _fsrc(g, writes, b, ef, cs, alpha=True)
     second.append(Instr(Op.MOV, Dst(OUT, "w"), (gs,), attrs(unit="final"), note="out.a = G"))
