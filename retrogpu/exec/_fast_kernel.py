@@ -15,7 +15,7 @@ from numba import njit, prange
 from ..formats.kernels import quantize_scalar
 from ..ir.ops import Op, SrcMod
 from ..texture.fast import _face_coords, sample_one
-from .fast import (C_BIAS, C_SHIFT, C_DST, C_END, C_FMT, C_KILL, C_MASK, C_NSRC, C_OP, C_PROJ, C_SAT, C_SMP, C_SRC,
+from .fast import (C_BIAS, C_NOQ, C_SHIFT, C_UNI, C_DST, C_END, C_FMT, C_KILL, C_MASK, C_NSRC, C_OP, C_PROJ, C_SAT, C_SMP, C_SRC,
                    C_ZMUL, F_ATZERO, F_BIAS, F_SCALE, MAX_BUNDLE, MODCODE, OPCODE, SRC_W)
 
 # opcodes and modifier codes as compile-time constants
@@ -217,7 +217,7 @@ def _compute(code, fpar, i, R, S, res, m, live, tdata, tmeta, toff, moff, srow, 
         for c in range(4):
             for t in range(m):
                 a = S[0, c, t]
-                res[c, t] = a - math.floor(a)
+                res[c, t] = a - np.floor(a)
     elif op == ABS:
         for c in range(4):
             for t in range(m):
@@ -306,7 +306,7 @@ def _dst(code, fpar, i, res, rows, m, exact):
         if sat:
             for t in range(m):
                 res[c, t] = _sat(res[c, t])
-        if not exact:
+        if not exact and code[i, C_NOQ] == 0:
             for t in range(m):
                 res[c, t] = quantize_scalar(res[c, t], row)
 
@@ -332,9 +332,15 @@ def _tile(code, fpar, rows, attrs, uni, n_attr, n_uni, n_slots, tdata, tmeta, to
     nb = 0
     for i in range(code.shape[0]):
         res = ST[nb]
-        _compute(code, fpar, i, R, S, res, m, live, tdata, tmeta, toff, moff, srow, tsize, PC, lod, o4)
+        mi = 1 if code[i, C_UNI] != 0 else m
+        _compute(code, fpar, i, R, S, res, mi, live, tdata, tmeta, toff, moff, srow, tsize, PC, lod, o4)
         if code[i, C_DST] >= 0:
-            _dst(code, fpar, i, res, rows, m, exact)
+            _dst(code, fpar, i, res, rows, mi, exact)
+            if mi == 1:
+                for c in range(4):
+                    v = res[c, 0]
+                    for t in range(1, m):
+                        res[c, t] = v
             stage_instr[nb] = i
             nb += 1
         if code[i, C_END] != 0:

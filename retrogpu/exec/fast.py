@@ -34,8 +34,9 @@ MODCODE = {m: i + 1 for i, m in enumerate(SrcMod)}
 _IDX = {c: i for i, c in enumerate(CHANNELS)}
 
 # code[] columns
-C_OP, C_DST, C_MASK, C_SHIFT, C_SAT, C_FMT, C_END, C_NSRC, C_SMP, C_PROJ, C_BIAS, C_ZMUL, C_KILL, C_KSLOT = range(14)
-C_SRC = 14                 # per source: slot, 4 swizzle, nmods, 4 mods
+C_OP, C_DST, C_MASK, C_SHIFT, C_SAT, C_FMT, C_END, C_NSRC, C_SMP, C_PROJ, C_BIAS, C_ZMUL, C_KILL, C_KSLOT, \
+    C_NOQ, C_UNI = range(16)
+C_SRC = 16                # per source: slot, 4 swizzle, nmods, 4 mods
 SRC_W = 10
 N_COLS = C_SRC + 3 * SRC_W
 # fparam[] columns
@@ -91,7 +92,10 @@ def encode(program: Program, inputs: RunInputs):
     code = np.zeros((max(len(instrs), 1), N_COLS), dtype=np.int64)
     fpar = np.zeros((max(len(instrs), 1), 3), dtype=np.float64)
     k = 0
+    known = _known_formats(program)
+    uniform: set = set()           # writable registers whose every channel is the same on all pixels
     for bundle in program.bundles:
+        written_uniform = []
         if len(bundle) > MAX_BUNDLE:
             raise ValueError(f"bundle of {len(bundle)} instructions exceeds {MAX_BUNDLE}")
         for j, ins in enumerate(bundle):
@@ -136,9 +140,23 @@ def encode(program: Program, inputs: RunInputs):
                 row[C_KILL] = sum(1 << _IDX[c] for c in ins.attr("comps", "xyz"))
             if ins.dst is not None and ins.op in (Op.SINCOS, Op.CRS):
                 row[C_KSLOT] = 1
+            if ins.dst is not None:
+                row[C_NOQ] = int(_idempotent(ins, known[k]))
+                uni_src = all(s.reg.file in (File.CONST, File.LITERAL, File.STATE) or s.reg in uniform
+                              for s in ins.srcs)
+                is_uni = uni_src and ins.op not in (Op.TEXLD, Op.TEXKILL) and \
+                    (ins.op not in (Op.SINCOS, Op.CRS) or ins.dst.reg in uniform)
+                row[C_UNI] = int(is_uni)
+                full = ins.dst.mask == "xyzw"
+                written_uniform.append((ins.dst.reg, is_uni if full else (is_uni and ins.dst.reg in uniform)))
             fpar[k, F_ATZERO] = float(ins.attr("at_zero", np.inf) if ins.op in (Op.RCP, Op.RSQ, Op.LOG, Op.NRM)
                                       else 0.0)
             k += 1
+        for reg, u in written_uniform:
+            if u:
+                uniform.add(reg)
+            else:
+                uniform.discard(reg)
     rows = np.zeros((max(len(fmts), 1), len(fmts[0].kernel_row()) if fmts else 1), dtype=np.float64)
     for i, f in enumerate(fmts):
         rows[i] = f.kernel_row()
@@ -168,6 +186,63 @@ def encode(program: Program, inputs: RunInputs):
                 attrs=attrs, uni=uni, n_slots=len(slots), n_attr=len(attr_regs), n_uni=len(uni_regs),
                 tdata=tdata, tmeta=tmeta, toff=toff, moff=moff, srow=srow, tsize=tsize,
                 out_slots=out_slots, depth_slot=depth_slot)
+
+
+_SELECT = (Op.MOV, Op.MIN, Op.MAX, Op.CMP, Op.CND, Op.CNDGE, Op.ABS)
+
+
+def _representable(fmt, values) -> bool:
+    v = np.asarray(values, dtype=np.float64)
+    q = np.asarray(fmt.quantize(v.copy()), dtype=np.float64)
+    return bool(np.array_equal(q.view(np.int64), v.view(np.int64)))
+
+
+def _known_formats(program: Program) -> list:
+    """For each instruction (in order), the format every source register is known to hold
+    (None if unknown): the format of its last writer, or of a literal it exactly fits."""
+    cur: dict = {}
+    out = []
+    for bundle in program.bundles:
+        for ins in bundle:
+            fm = []
+            for s in ins.srcs:
+                if s.reg.file is File.LITERAL:
+                    fm.append(("lit", program.literals[s.reg.index]))
+                else:
+                    fm.append(cur.get(s.reg))
+            out.append(fm)
+        for ins in bundle:
+            if ins.dst is not None:
+                if ins.dst.mask == "xyzw" or cur.get(ins.dst.reg) == ins.dst.fmt:
+                    cur[ins.dst.reg] = ins.dst.fmt
+                else:
+                    cur.pop(ins.dst.reg, None)
+    return out
+
+
+def _idempotent(ins, src_formats) -> bool:
+    """True when the destination rounding cannot change the value: a selection op whose sources
+    all already hold the destination format (rounding is idempotent on representable values)."""
+    d = ins.dst
+    if ins.op not in _SELECT or d.bias or d.shift or d.fmt is None:
+        return False
+    for s, f in zip(ins.srcs, src_formats):
+        if isinstance(f, tuple) and f and f[0] == "lit":
+            if not _representable(d.fmt, f[1]):
+                return False
+        elif f != d.fmt:
+            return False
+        for m in s.mods:
+            if m in (SrcMod.NEG, SrcMod.ABS):
+                if not _representable(d.fmt, [d.fmt.min_value, d.fmt.max_value, -d.fmt.min_value, -d.fmt.max_value]):
+                    return False
+            else:
+                return False
+    if ins.op in (Op.MIN, Op.MAX, Op.CMP, Op.CND, Op.CNDGE) and not ins.srcs:
+        return False
+    if d.sat and not _representable(d.fmt, [0.0, 1.0]):
+        return False
+    return True
 
 
 def _get_kernel():

@@ -283,3 +283,10 @@ def test_profile_refuses_versions():
         assign_formats(prog, "nv20")
     with pytest.raises(rg.ProfileError, match="ps_1_4"):
         assign_formats(rg.shader("ps_1_4\ndef c0, 1, 1, 1, 1\nmov r0, c0\n"), "nv25")
+
+
+def test_frc_of_negative_zero_is_positive_zero(ex):
+    # frc(x) = x - floor(x); IEEE: -0 - floor(-0) = -0 - -0 = +0 (found by the long differential run)
+    got = one(Op.FRC, (-0.0, -0.25, 1.75, -2.0), executor=ex)
+    assert list(np.signbit(got)) == [False] * 4
+    assert list(got) == [0.0, 0.75, 0.75, 0.0]
