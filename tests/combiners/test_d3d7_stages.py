@@ -89,8 +89,10 @@ EXACT = {"SELECTARG1", "SELECTARG2", "ADD", "ADDSIGNED2X", "SUBTRACT", "BUMPENVM
 OPS = [op for op in TOPS if op != "DISABLE"]
 
 
-@pytest.mark.parametrize("op", OPS)
-def test_every_d3dtop_against_float64(op):
+# nv10 has no BUMPENVMAP (refused with ProfileError, tested in test_rc_device.py)
+@pytest.mark.parametrize("op,profile", [(op, p) for p in ("nv20", "nv10", "refrast") for op in OPS
+                                        if not (p == "nv10" and op.startswith("BUMPENVMAP"))])
+def test_every_d3dtop_against_float64(op, profile):
     stage = dict(colorop=op, colorarg0="TFACTOR", colorarg1="DIFFUSE", colorarg2="SPECULAR",
                  alphaop="SELECTARG1" if op in COLOR_ONLY else op,
                  alphaarg0="TFACTOR", alphaarg1="DIFFUSE", alphaarg2="SPECULAR")
@@ -99,7 +101,7 @@ def test_every_d3dtop_against_float64(op):
         stages = [stage]        # no stage 1 texture read: the result is the bump stage's own
     state = np.zeros((STATE_COUNT, 4))
     state[STATE_TFACTOR] = 0
-    out = _run(stages, state=state)     # TFACTOR arg reads the state per case below
+    out = _run(stages, state=state, profile=profile)
     # TFACTOR is a single device value: use it = 0 here, and per-case values in the dedicated test
     d, s = CASES["diffuse"], CASES["specular"]
     tf = np.zeros((K, 4))
@@ -109,6 +111,9 @@ def test_every_d3dtop_against_float64(op):
     elif op in COLOR_ONLY:
         want[:, 3] = d[:, 3]            # alpha: SELECTARG1(DIFFUSE)
     err = np.abs(out - want)
+    if profile == "refrast":                  # FP32 everywhere: float32 rounding only
+        assert err.max() <= 1e-6, (op, err.max())
+        return
     assert err.max() <= 1 / 255 + 1e-9, (op, err.max() * 255)
     if op in EXACT:
         assert np.array_equal(np.round(out * 255), np.round(want * 255)) and np.allclose(out, want, atol=1e-12)
