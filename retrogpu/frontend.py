@@ -6,7 +6,7 @@ import importlib
 
 import numpy as np
 
-from .errors import ShaderSyntaxError
+from .errors import ShaderSyntaxError, ShaderValidationError
 
 
 def shader(source, *, filename: str | None = None, validate: bool = True):
@@ -55,4 +55,9 @@ def shader(source, *, filename: str | None = None, validate: bool = True):
                                 rule="input", legal="text, bytes, a uint32 array or a list of ints")
     if validate:
         validation.validate(src)
-    return lower.lower(src)
+        return lower.lower(src)
+    try:
+        return lower.lower(src)
+    except (KeyError, IndexError, ValueError, AttributeError, TypeError) as exc:
+        raise ShaderValidationError(f"cannot lower this unvalidated program ({exc!r})", file=name,
+                                    rule="lowering", legal="validate it to see the rule it breaks") from None

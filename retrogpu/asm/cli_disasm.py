@@ -17,12 +17,16 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     from ..frontend import shader
+    from . import bytecode, parse
 
     data, name = read_input(args.file)
-    if isinstance(data, bytes) and data.lstrip()[:2].lower() == b"ps":
-        data = data.decode("ascii", "replace")
-    program = shader(data, filename=name, validate=not args.no_validate)
-    text = program.to_text()
+    if data.lstrip()[:2].lower() == b"ps":
+        data = data.decode("utf-8", "replace")
+    if args.no_validate:     # decode only: no rule, no lowering
+        src = parse.parse(data, name) if isinstance(data, str) else bytecode.decode(data, name)
+        text = src.to_text()
+    else:
+        text = shader(data, filename=name).to_text()
     if args.output:
         write_atomic(Path(args.output), text.encode())
     else:

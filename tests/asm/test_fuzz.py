@@ -89,3 +89,12 @@ def test_huge_inputs_fail_fast():
         else:
             raise AssertionError("accepted")
         assert time.perf_counter() - start < 1.0
+
+
+@given(st.lists(st.sampled_from(WORDS), max_size=40).map("".join))
+def test_unvalidated_lowering_raises_only_retrogpu_errors(text):
+    try:
+        retrogpu.shader("ps_1_1\n" + text, validate=False)
+        retrogpu.shader("ps_2_0\n" + text, validate=False)
+    except retrogpu.Error:
+        pass
