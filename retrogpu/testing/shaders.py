@@ -34,7 +34,7 @@ def _norm_version(version):
 
 def programs(version=(2, 0), *, textures: bool = True, samplers: int = 4, dims=("2d",),
              transcendentals: bool = False, coissue: bool = True, kill: bool = False,
-             max_arith: int | None = None):
+             bump: bool = True, max_arith: int | None = None):
     """Strategy of valid pixel-shader listings (canonical text) of ``version``.
 
     Parameters
@@ -52,6 +52,8 @@ def programs(version=(2, 0), *, textures: bool = True, samplers: int = 4, dims=(
         ps_2_0: also rcp, rsq, exp, log, pow, nrm, sincos.
     coissue, kill : bool
         ps_1_x co-issue pairs; texkill instructions.
+    bump : bool
+        ps_1_1-1_3 texbem/texbeml (they read the bump-environment STATE registers).
     max_arith : int, optional
         Upper bound on arithmetic instructions (default 8 for ps_1_x, 12 for ps_2_0).
     """
@@ -62,7 +64,7 @@ def programs(version=(2, 0), *, textures: bool = True, samplers: int = 4, dims=(
                 dims=tuple(dims), trans=transcendentals, coissue=coissue, kill=kill,
                 max_arith=max_arith)
     if v < (1, 4):
-        return _ps11(v, **opts)
+        return _ps11(v, bump=bump, **opts)
     if v == (1, 4):
         return _ps14(**opts)
     return _ps20(**opts)
@@ -112,7 +114,7 @@ _SUBSETS = ("x", "y", "z", "w", "xy", "xz", "xw", "yz", "yw", "zw", "xyz", "xyw"
 
 
 @st.composite
-def _ps11(draw, v, textures, samplers, dims, trans, coissue, kill, max_arith):
+def _ps11(draw, v, textures, samplers, dims, trans, coissue, kill, max_arith, bump):
     lines = [f"ps_{v[0]}_{v[1]}"]
     dl, cidx = _defs(draw, 8, _CONSTS)
     lines += dl
@@ -125,7 +127,7 @@ def _ps11(draw, v, textures, samplers, dims, trans, coissue, kill, max_arith):
                 choices.append("texkill")
             lower = sorted(n for n in loaded if n < m)
             if lower:
-                choices += ["texbem", "texbeml", "texreg2ar", "texreg2gb"]
+                choices += ["texreg2ar", "texreg2gb"] + (["texbem", "texbeml"] if bump else [])
                 if v >= (1, 2):
                     choices += ["texreg2rgb", "texdp3", "texdp3tex"]
                 if m + 1 < samplers:
@@ -242,6 +244,16 @@ def _ps14(draw, textures, samplers, dims, trans, coissue, kill, max_arith):
         if part >= set("xyzw"):
             full.add(d)
 
+    selector = {}
+
+    def pick_sel(coord, options):
+        """Every read of one t# uses the same .xyz/.xyw selector [DOC texld ps_1_4]."""
+        kind = selector.get(coord)
+        ok = [o for o in options if kind is None or ("xyw" in o) == (kind == "xyw")]
+        sel = draw(st.sampled_from(ok))
+        selector[coord] = "xyw" if "xyw" in sel else "xyz"
+        return sel
+
     def tex_section(phase):
         used = set()
         n = draw(st.integers(0 if phase == 2 and full else 1, min(3, samplers))) if samplers else 0
@@ -263,14 +275,14 @@ def _ps14(draw, textures, samplers, dims, trans, coissue, kill, max_arith):
                     sel = draw(st.sampled_from(["", ".xyz", "_dz", "_dz.xyz"]))
                     lines.append(f"texld r{m}, {coord}{sel}")
                 else:
-                    sel = draw(st.sampled_from(["", ".xyz", ".xyw", "_dw.xyw"]))
+                    sel = pick_sel(coord, ["", ".xyz", ".xyw", "_dw.xyw"])
                     lines.append(f"texld r{m}, {coord}{sel}")
                 write(m, "xyzw")
             else:
                 d = draw(st.sampled_from([k for k in range(6) if k not in used]))
                 used.add(d)
                 msk = draw(st.sampled_from(["xyzw", "xyz"]))
-                sel = draw(st.sampled_from(["", ".xyz", ".xyw", "_dw.xyw"]))
+                sel = pick_sel(coord, ["", ".xyz", ".xyw", "_dw.xyw"])
                 if sel == "_dw.xyw" and msk == "xyzw":
                     msk = "xyz"
                 lines.append(f"texcrd r{d}{_mask(msk)}, {coord}{sel}")

@@ -53,3 +53,10 @@ def test_programs_without_textures_have_no_texture_ops(version, data):
     p = retrogpu.shader(data.draw(programs(version, textures=False)))
     assert not any(i.op in (Op.TEXLD, Op.TEXKILL) for i in p.instrs)
     assert not p.regs(File.TEX)
+
+
+@given(data=__import__("hypothesis").strategies.data())
+def test_bump_false_leaves_out_the_bump_environment(data):
+    version = data.draw(__import__("hypothesis").strategies.sampled_from(VERSIONS[:3]))
+    p = retrogpu.shader(data.draw(programs(version, bump=False)))
+    assert not p.regs(File.STATE)
