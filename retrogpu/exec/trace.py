@@ -76,15 +76,16 @@ def _fmt4(v, mask):
 
 
 def format_trace(t: Trace) -> str:
-    lines = [f"pixel ({t.x}, {t.y}), profile {t.profile}: emulated vs float64 ideal, bits lost of 53",
-             f"{'#':>3}  {'instruction':<44} {'emulated (x y z w)':>47}   {'ideal (x y z w)':>47}  lost"]
+    lines = [f"pixel ({t.x}, {t.y}), profile {t.profile}: emulated vs float64 ideal "
+             "(good: bits that agree, lost: 53 - good)",
+             f"{'#':>3}  {'instruction':<44} {'emulated (x y z w)':>48}   {'ideal (x y z w)':>48}  good  lost"]
     for r in t.rows:
         instr = r.instr if len(r.instr) <= 44 else r.instr[:41] + "..."
         if r.reg == "":
             lines.append(f"{r.bundle:>3}  {instr:<44} {'killed' if r.killed else 'kept':>47}")
             continue
         lines.append(f"{r.bundle:>3}  {instr:<44} {_fmt4(r.emulated, r.mask)}   {_fmt4(r.ideal, r.mask)}"
-                     f"  {r.lost:4.1f}")
+                     f"  {F64_BITS - r.lost:4.1f}  {r.lost:4.1f}")
     lines.append(f"out: emulated {_fmt4(t.output_emulated, 'xyzw')}  ideal {_fmt4(t.output_ideal, 'xyzw')}"
                  f"{'' if t.alive else '  (pixel killed)'}")
     return "\n".join(lines)
