@@ -6,7 +6,6 @@ checked by ``tests/test_facade.py``: every name in it resolves, and nothing else
 """
 
 from __future__ import annotations
-
 import importlib
 
 from .errors import (
