@@ -6,7 +6,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from ..errors import ShaderSyntaxError
+from ..errors import ShaderError
 
 
 def read_input(path: str):
@@ -14,7 +14,7 @@ def read_input(path: str):
     try:
         return p.read_bytes(), str(p)
     except OSError as exc:
-        raise ShaderSyntaxError(f"cannot read: {exc.strerror or exc}", file=str(p), rule="input") from None
+        raise ShaderError(f"cannot read: {exc.strerror or exc}", file=str(p), rule="file") from None
 
 
 def write_atomic(path: Path, data: bytes) -> None:
@@ -23,7 +23,8 @@ def write_atomic(path: Path, data: bytes) -> None:
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=directory)
     except OSError as exc:
-        raise ShaderSyntaxError(f"cannot write: {exc.strerror or exc}", file=str(path), rule="output") from None
+        raise ShaderError(f"cannot write: {exc.strerror or exc}", file=str(path),
+                          rule="file") from None
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)

@@ -148,7 +148,8 @@ def _ps11(draw, v, textures, samplers, dims, trans, coissue, kill, max_arith, bu
                 m += 1
                 continue
             n = draw(st.sampled_from(lower))
-            bx2_ok = what.startswith("texm") or (v >= (1, 2) and what in ("texreg2rgb", "texdp3", "texdp3tex"))
+            bx2_ok = what.startswith("texm") or (
+                v >= (1, 2) and what in ("texreg2rgb", "texdp3", "texdp3tex"))
             src = f"t{n}" + ("_bx2" if bx2_ok and draw(st.booleans()) else "")
             if what == "texm3x2":
                 lines += [f"texm3x2pad t{m}, {src}", f"texm3x2tex t{m + 1}, {src}"]

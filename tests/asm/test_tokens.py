@@ -302,3 +302,6 @@ def test_abs_modifier_decodes_but_is_rejected_by_ps_2_0_validation():
         retrogpu.shader(words)
     assert e.value.rule == "source-modifier" and "ps_3_0" in e.value.message
     assert (e.value.line, e.value.col) == (3, 6)
+    negated = words[:6] + [0x9CE40000] + words[7:]             # modifier 12: -abs
+    assert bytecode.decode(negated).to_text() == "ps_2_0\ndcl v0\nmov oC0, -v0_abs\n"
+    assert bytecode.encode(bytecode.decode(negated)).tolist() == negated
