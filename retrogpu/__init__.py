@@ -5,7 +5,6 @@ loaded only when an executor or a kernel is first used). ``__all__`` is the publ
 checked by ``tests/test_facade.py``: every name in it resolves, and nothing else public is exported.
 """
 
-from __future__ import annotations
 import importlib
 
 from .errors import (
