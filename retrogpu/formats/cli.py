@@ -65,7 +65,7 @@ def rows():
     return out
 
 
-HEAD = dict(format="format", kind="kind", bits="bits", range="range", step="step", step_value="= step",
+HEAD = dict(format="format", kind="kind", bits="bits", range="range", step="smallest step", step_value="(value)",
             eps="eps (at 1.0)", decades="decades", stops="stops", stops_normal="stops (normal)",
             rounding="rounding", special="special values")
 
