@@ -62,6 +62,8 @@ def as_real_array(x):
         arr = np.asarray(x)
         scalar = "numpy"
     elif isinstance(x, (bool, int, float)):
+        if isinstance(x, int) and abs(x) > 2**53 and float(x) != x:
+            raise FormatError(f"integer {x} cannot be converted to float64 exactly")
         arr = np.asarray(float(x), dtype=np.float64)
         scalar = "python"
     else:

@@ -28,11 +28,11 @@ from .base import (FAST_MIN_SIZE, KIND_FIXED, NEAREST_EVEN, NEAREST_UP, ROUNDING
 
 # Veltkamp's splitting constant for float64, 2**27 + 1.
 _SPLIT = 134217729.0
-# Inputs beyond this magnitude saturate anyway (every code fits in 2**26); inputs below the
+# Inputs beyond this magnitude saturate anyway (every code fits in 2**24); inputs below the
 # small bound round to code 0 under every rounding (x * scale < 2**-36).
 _BIG = 2.0**60
 _TINY = 2.0**-60
-_MAX_SCALE = 2**26
+_MAX_SCALE = 2**24  # codes and scale stay exact in float32
 
 
 @dataclass(frozen=True)
@@ -46,7 +46,7 @@ class FixedFormat(Format):
     bits : int
         Storage width. Signed formats store two's-complement codes in [-2**(bits-1), 2**(bits-1)-1].
     scale : int
-        Code of the value 1.0 (255 for UNORM8, 1024 for FX12). A positive integer below 2**26.
+        Code of the value 1.0 (255 for UNORM8, 1024 for FX12). A positive integer below 2**24.
     lo, hi : int
         The codes ``quantize`` saturates to. ``decode`` accepts every storable code and reads codes
         below ``lo`` as ``lo`` (D3D10 SNORM: codes -128 and -127 both mean -1.0).
@@ -75,10 +75,10 @@ class FixedFormat(Format):
         for attr in ("bits", "scale", "lo", "hi"):
             if not isinstance(getattr(self, attr), (int, np.integer)) or isinstance(getattr(self, attr), bool):
                 raise FormatError(f"{self.name}: {attr} must be an integer, got {getattr(self, attr)!r}")
-        if not 1 <= self.bits <= 26:
-            raise FormatError(f"{self.name}: bits must be in 1..26, got {self.bits}")
+        if not 1 <= self.bits <= 24:
+            raise FormatError(f"{self.name}: bits must be in 1..24, got {self.bits}")
         if not 1 <= self.scale < _MAX_SCALE:
-            raise FormatError(f"{self.name}: scale must be a positive integer below 2**26, got {self.scale}")
+            raise FormatError(f"{self.name}: scale must be a positive integer below 2**24, got {self.scale}")
         if self.rounding not in ROUNDING_CODES:
             raise FormatError(f"{self.name}: rounding must be one of {sorted(ROUNDING_CODES)}, got {self.rounding!r}")
         cmin, cmax = self.code_range
@@ -156,7 +156,7 @@ class FixedFormat(Format):
             a = np.minimum(a, _BIG)
             a = np.where(a < _TINY, 0.0, a)
             s = float(self.scale)
-            # Dekker: p + e == a * s exactly (s has at most 26 significant bits).
+            # Dekker: p + e == a * s exactly (s has at most 24 significant bits).
             p = a * s
             t = _SPLIT * a
             ah = t - (t - a)

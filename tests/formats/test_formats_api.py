@@ -45,7 +45,8 @@ def test_formats_are_frozen_and_hashable():
 @pytest.mark.parametrize("kwargs", [
     dict(bits=8, scale=0, lo=0, hi=255), dict(bits=8, scale=255, lo=0, hi=256),
     dict(bits=8, scale=255, lo=-1, hi=255), dict(bits=8, scale=255, lo=0, hi=255, rounding="up"),
-    dict(bits=8, scale=2.5, lo=0, hi=255), dict(bits=40, scale=255, lo=0, hi=255)])
+    dict(bits=8, scale=2.5, lo=0, hi=255), dict(bits=40, scale=255, lo=0, hi=255),
+    dict(bits=24, scale=2**24, lo=0, hi=255)])
 def test_bad_fixed_parameters(kwargs):
     with pytest.raises(FormatError):
         FixedFormat("BAD", **kwargs)
@@ -62,6 +63,8 @@ def test_bad_float_parameters(kwargs):
 def test_scalars_shapes_and_dtypes():
     assert type(FP16.quantize(1.0001)) is float and FP16.quantize(1.0001) == 1.0
     assert type(FP16.quantize(3)) is float
+    with pytest.raises(FormatError):
+        FP16.quantize(2**53 + 1)
     assert FP16.quantize(np.float32(1.0001)).dtype == np.float32
     assert FP16.quantize(np.float64(1.0001)).dtype == np.float64
     x = np.linspace(-2, 2, 24).reshape(2, 3, 4)
