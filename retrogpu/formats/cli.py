@@ -14,7 +14,7 @@ from .fixed import FixedFormat
 from .registry import ALL, by_name
 
 FOOTNOTE = """\
-step: smallest positive representable value (fixed point: 1/scale; floats: the smallest subnormal, or
+smallest step: smallest positive representable value (fixed point: 1/scale; floats: the smallest subnormal, or
   the smallest normal where denormals are flushed). eps: relative step at 1.0, ulp(1)/1.
 dynamic range = max / smallest positive value, as decades (log10) and stops (log2); 'stops (normal)'
   uses the smallest normal value instead (no subnormals). Fixed point: max/step = the top code.
