@@ -63,8 +63,8 @@ def main(argv=None) -> int:
     kernels.quantize_inplace(small.astype(np.float64), S9_NV.kernel_row())
 
     print(f"FP16 rounding of {n / 2**20:.0f}M float32 values (Mval/s, best of {args.repeat}; "
-          f"ratio = vs numpy in the same run)")
-    print(f"{'data':6} {'threads':>7} {'variant':28} {'Mval/s':>8} {'ratio':>7}  bit-exact")
+          f"ratios = speed vs numpy / ml_dtypes in the same run)")
+    print(f"{'data':6} {'threads':>7} {'variant':28} {'Mval/s':>8} {'vs numpy':>9} {'vs ml_dtypes':>13}  bit-exact")
     ok = True
     for dname, x in data.items():
         with np.errstate(all="ignore"):
@@ -86,10 +86,13 @@ def main(argv=None) -> int:
                     prev = results.get(name)
                     results[name] = (min(t, prev[0]) if prev else t, res)
             t_np = results["numpy astype round trip"][0]
+            t_ml = results["ml_dtypes complex32"][0] if ml_dtypes is not None else None
             for name, (t, res) in results.items():
                 exact = np.array_equal(res.view(np.uint32), ref.view(np.uint32))
                 ok &= exact or name.startswith("ml_dtypes")
-                print(f"{dname:6} {threads:>7} {name:28} {n / t / 1e6:8.0f} {t_np / t:6.1f}x  {'yes' if exact else 'NO'}")
+                vs_ml = f"{t_ml / t:12.1f}x" if t_ml else f"{'-':>13}"
+                print(f"{dname:6} {threads:>7} {name:28} {n / t / 1e6:8.0f} {t_np / t:8.1f}x {vs_ml}  "
+                      f"{'yes' if exact else 'NO'}")
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
 
     print()

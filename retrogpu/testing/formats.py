@@ -57,6 +57,8 @@ def values(fmt, *, allow_nan: bool = True, allow_infinity: bool = True) -> st.Se
     assert isinstance(fmt, FloatFormat)
     seeds = [0.0, -0.0, fmt.max_value, -fmt.max_value, fmt.min_normal, -fmt.min_normal,
              fmt.min_subnormal, -fmt.min_subnormal, 1.0, -1.0]
+    if fmt.denormals:  # the largest subnormal
+        seeds += [fmt.min_normal - fmt.min_subnormal, fmt.min_subnormal - fmt.min_normal]
     if allow_infinity:
         seeds += [math.inf, -math.inf]
     top = 2**fmt.exp_bits - 1
