@@ -12,7 +12,7 @@ the map up with its normal:
 * ``ps_2_0`` (DX9): the map is A16B16G16R16F and ``ibl_ps20.psh`` applies exposure and gamma.
 
 The sphere (documented choice): only screen quads are modelled, so the sphere is a mesh of
-``cell``×``cell``-pixel quads whose four vertices carry the exact unit normals as texcoord0 (what a
+``cell``×``cell``-pixel quads (``CELLS_ACROSS`` = 8 across the diameter by default) whose four vertices carry the exact unit normals as texcoord0 (what a
 vertex shader would output); the device interpolates them across each quad's two triangles, as the
 hardware interpolates a tessellated sphere's normals. Cells with a corner outside the silhouette
 are not drawn. The ideal evaluates the same interpolated normals in float64.
@@ -27,7 +27,7 @@ import numpy as np
 NAME = "dx8_ibl_diffuse"
 TITLE = "Diffuse image-based lighting from an irradiance cube map (DX8 ps_1_1 HILO, DX9 ps_2_0)"
 PROFILE = "nv20"
-EXPOSURES = (1.0, 0.25, 0.0625)
+EXPOSURES = (4.0, 1.0, 0.25)
 
 HERE = Path(__file__).resolve().parent
 
@@ -35,8 +35,10 @@ HERE = Path(__file__).resolve().parent
 IRRADIANCE_SIZE = 32
 #: Largest lat-long grid the brute-force convolution runs over (the scene is box-reduced to it).
 CONVOLUTION_WIDTH = 128
-#: Quad size of the sphere mesh, pixels.
-CELL = 4
+#: Quads across the sphere's diameter (each draw costs a full-target pass in the emulator, so the
+#: mesh is coarse; the ideal uses the same interpolated normals, so this is geometry, not error).
+CELLS_ACROSS = 8
+MIN_CELL = 4
 GAMMA_DISPLAY = 2.2
 FLOAT_FORMAT = "A16B16G16R16F"
 
@@ -132,7 +134,12 @@ def irradiance_cube(scene, method="brute", size=IRRADIANCE_SIZE):
 
 # ---------------------------------------------------------------- the sphere mesh
 
-def sphere_cells(size, cell=CELL):
+def cell_size(size, cells_across=CELLS_ACROSS) -> int:
+    """Pixel size of a mesh quad: the diameter min(W, H) over ``cells_across``, at least 4."""
+    return max(MIN_CELL, min(int(size[0]), int(size[1])) // int(cells_across))
+
+
+def sphere_cells(size, cell):
     """Cells of the sphere mesh: list of (x0, y0) pixel origins of cells inside the silhouette,
     plus the vertex-normal function. The sphere has diameter min(W, H), centred."""
     w, h = int(size[0]), int(size[1])
@@ -166,7 +173,7 @@ def _cell_vertices(x0, y0, cell, normal):
     return pos, nrm
 
 
-def interpolated_normals(size, cell=CELL):
+def interpolated_normals(size, cell):
     """(normals H×W×3, mask H×W): the normals the device interpolates over the mesh, float64."""
     w, h = int(size[0]), int(size[1])
     cells, normal = sphere_cells(size, cell)
@@ -197,7 +204,7 @@ def _draw_sphere(dev, size, cell, texcoords):
 # ---------------------------------------------------------------- run and ideal
 
 def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(64, 64), executor="fast",
-        shader="ps_1_1", irradiance="brute", cell=CELL):
+        shader="ps_1_1", irradiance="brute", cell=None):
     """Draw the lit sphere at each exposure through the emulated device.
 
     ``shader="ps_1_1"`` (HILO storage, default, profile nv20) or ``"ps_2_0"`` (FP16 cube map;
@@ -207,6 +214,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(64, 64), executo
     from retrogpu.analysis.result import TechniqueResult
 
     size = (int(size[0]), int(size[1]))
+    cell = int(cell or cell_size(size))
     irr = irradiance_cube(scene, irradiance)
     l_max = float(max(np.max(irr), 1e-30))
     dev = rg.Device(size[0], size[1], precision=precision, executor=executor)
@@ -257,14 +265,15 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(64, 64), executo
         name=NAME, extra={"l_max": l_max, "cells": ncell, "shader": shader})
 
 
-def ideal(scene, *, exposures=EXPOSURES, size=(64, 64), irradiance="brute", cell=CELL):
+def ideal(scene, *, exposures=EXPOSURES, size=(64, 64), irradiance="brute", cell=None):
     """Float64: clamp(e·M(n))^(1/2.2), M the float irradiance map (E/π, linear-space bilinear on
     each face) at the mesh's interpolated normals n; black outside the drawn cells."""
     from retrogpu.analysis.result import TechniqueResult
     from retrogpu.texture.cube import face_coords
 
+    size = (int(size[0]), int(size[1]))
     irr = irradiance_cube(scene, irradiance)
-    n, mask = interpolated_normals(size, cell)
+    n, mask = interpolated_normals(size, int(cell or cell_size(size)))
     face, s, t = face_coords(n[..., 0], n[..., 1], n[..., 2])
     m = _hilo()._bilinear_face(irr, face, s, t)
     display = {}

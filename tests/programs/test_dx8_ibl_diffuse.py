@@ -74,7 +74,7 @@ def _gamma_range(scene, e, size):
     """Per pixel, the range of f over the 2x2 bilinear footprint (display units)."""
     from retrogpu.texture.cube import face_coords
     irr = I.irradiance_cube(scene)
-    n, mask = I.interpolated_normals(size)
+    n, mask = I.interpolated_normals(size, I.cell_size(size))
     face, s, t = face_coords(n[..., 0], n[..., 1], n[..., 2])
     N = irr.shape[1]
     out = np.zeros(mask.shape)
