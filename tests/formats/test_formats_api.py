@@ -150,3 +150,12 @@ def test_cli_table(capsys):
     assert capsys.readouterr().out.startswith("| format |")
     assert main(["formats", "NOPE"]) == 1
     assert "unknown number format" in capsys.readouterr().err
+
+
+def test_formats_import_and_small_arrays_stay_numba_free():
+    import subprocess
+    import sys
+    code = ("import sys, numpy as np; from retrogpu import formats; "
+            "formats.FP24.quantize(np.ones(100)); formats.UNORM8.encode(0.5); print('numba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
