@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..formats.kernels import quantize_scalar
+from ..formats.kernels import quantize_inplace
 from ..ir.ops import Op, SrcMod
 from ..texture.fast import _face_coords, sample_one
 from .fast import (C_BIAS, C_NOQ, C_SHIFT, C_UNI, C_DST, C_END, C_FMT, C_KILL, C_MASK, C_NSRC, C_OP, C_PROJ, C_SAT, C_SMP, C_SRC,
@@ -307,8 +307,7 @@ def _dst(code, fpar, i, res, rows, m, exact):
             for t in range(m):
                 res[c, t] = _sat(res[c, t])
         if not exact and code[i, C_NOQ] == 0:
-            for t in range(m):
-                res[c, t] = quantize_scalar(res[c, t], row)
+            quantize_inplace(res[c, :m], row)
 
 
 @njit(cache=True)

@@ -234,7 +234,9 @@ def _idempotent(ins, src_formats) -> bool:
             return False
         for m in s.mods:
             if m in (SrcMod.NEG, SrcMod.ABS):
-                if not _representable(d.fmt, [d.fmt.min_value, d.fmt.max_value, -d.fmt.min_value, -d.fmt.max_value]):
+                # -0 exists only in float formats: a fixed format rounds -0 to +0
+                from ..formats import FloatFormat
+                if not isinstance(d.fmt, FloatFormat):
                     return False
             else:
                 return False

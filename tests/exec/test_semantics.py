@@ -290,3 +290,11 @@ def test_frc_of_negative_zero_is_positive_zero(ex):
     got = one(Op.FRC, (-0.0, -0.25, 1.75, -2.0), executor=ex)
     assert list(np.signbit(got)) == [False] * 4
     assert list(got) == [0.0, 0.75, 0.75, 0.0]
+
+
+def test_negated_zero_in_fixed_point_is_positive_zero(ex):
+    # a fixed-point register has no -0: mov r0, -t0 with t0 = 0 stores +0 (found by the long run)
+    got = run_text("ps_1_1\ndef c0, 0, 0, 0, 0\nmov r1, c0\nmov r0, -r1\n", ex, profile="nv20").outputs[0][0]
+    assert not np.any(np.signbit(got))
+    got = run_text("ps_2_0\ndef c0, 0, 0, 0, 0\nmov r1, c0\nmov r0, -r1\nmov oC0, r0\n", ex, profile="r300").outputs[0][0]
+    assert np.all(np.signbit(got))      # FP24 keeps the sign of zero
