@@ -46,10 +46,11 @@ def run(args) -> int:
             continue
         runner.write_outputs(result, args.output)
         rows.extend(new_rows)
-        progress.done(f"{len(result.display)} exposures, {result.passes} passes")
+        shown = len(result.display) + sum(len(v.display) for v in result.variants.values())
+        progress.done(f"{shown} images, {result.passes} passes")
     total = time.perf_counter() - t0
     print(runner.format_table(rows))
     csv_path = runner.write_csv(rows, Path(args.output) / "summary.csv")
-    print(f"\n{len(rows)} techniques in {total:.1f} s; images and {csv_path} written to {args.output}/"
-          + (f"; {failures} failed" if failures else ""))
+    print(f"\n{len(modules) - failures} techniques ({len(rows)} rows) in {total:.1f} s; images and "
+          f"{csv_path} written to {args.output}/" + (f"; {failures} failed" if failures else ""))
     return 1 if failures else 0
