@@ -108,6 +108,21 @@ def _full_quad(w, h):
     return pos, [(0.0, 0.0), (0.0, 1.0), (1.0, 0.0), (1.0, 1.0)]
 
 
+def _draw(dev, progs, tex, st, w, h, columns):
+    """One primitive: bind the set-up of one exposure range and draw columns [x0, x1)."""
+    dev.set_pixel_shader(progs[st["program"]])
+    for unit, k in enumerate(st["planes"]):
+        _bind(dev, unit, tex[k])
+        dev.set_sampler(unit, filter="linear", address="clamp")
+    dev.set_constant(0, (st["const0"],) * 3 + (0.0,))
+    dev.set_constant(1, (st["const1"],) * 3 + (0.0,))
+    x0, x1 = columns
+    pos, _ = _full_quad(w, h)
+    pos = [(x0 - 0.5 if p[0] < 0 else x1 - 0.5,) + p[1:] for p in pos]
+    uv = [(x0 / w, 0.0), (x0 / w, 1.0), (x1 / w, 0.0), (x1 / w, 1.0)]
+    dev.draw_quad(positions=pos, pretransformed=True, texcoords={u: uv for u in range(len(st["planes"]))})
+
+
 def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), executor="fast"):
     """Show the panorama at each exposure; each exposure is one primitive with its own set-up."""
     import retrogpu as rg
@@ -117,22 +132,22 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
     tex = [rg.Texture.from_array(p, format=PLANE_FORMAT) for p in planes(scene)]
     progs = {name: rg.shader(listing(name)) for name in ("plane0.rc", "planes.rc")}
     dev = rg.Device(w, h, precision=precision, executor=executor)
-    pos, uv = _full_quad(w, h)
     display, setups = {}, {}
     for e in exposures:
         st = setup(e, len(tex))
-        dev.set_pixel_shader(progs[st["program"]])
-        for unit, k in enumerate(st["planes"]):
-            _bind(dev, unit, tex[k])
-            dev.set_sampler(unit, filter="linear", address="clamp")
-        dev.set_constant(0, (st["const0"],) * 3 + (0.0,))
-        dev.set_constant(1, (st["const1"],) * 3 + (0.0,))
         dev.clear((0.0, 0.0, 0.0, 1.0))
-        dev.draw_quad(positions=pos, pretransformed=True, texcoords={u: uv for u in range(len(st["planes"]))})
+        _draw(dev, progs, tex, st, w, h, (0, w))
         display[float(e)] = np.asarray(dev.target.values, dtype=np.float64)[..., :3].copy()
         setups[float(e)] = st
+    # Slide 9: "exposure can only be changed on a per-primitive basis": one frame, one vertical
+    # strip (one primitive, one combiner set-up) per exposure.
+    dev.clear((0.0, 0.0, 0.0, 1.0))
+    n = len(exposures)
+    for i, e in enumerate(exposures):
+        _draw(dev, progs, tex, setups[float(e)], w, h, (i * w // n, (i + 1) * w // n))
+    hdr = {"strips": np.asarray(dev.target.values, dtype=np.float32).copy()} if n else {}
     return TechniqueResult(
-        display=display, passes=len(exposures), fetches_per_pixel=2.0,
+        display=display, hdr=hdr, passes=len(exposures), fetches_per_pixel=2.0,
         bytes_per_texel=4.0 * len(tex), profile=str(precision),
         notes=(f"RECONSTRUCTION: {len(tex)} clamped gamma-{GAMMA} planes, ratio {PLANE_RATIO}; "
                "two resident per exposure"),

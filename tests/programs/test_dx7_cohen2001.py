@@ -127,3 +127,16 @@ def test_runs_under_other_combiner_profiles(scene, profile):
 def test_profiles_without_register_combiners_refuse(scene, profile):
     with pytest.raises(rg.ProfileError):
         C.run(scene, size=(scene.shape[1], scene.shape[0]), exposures=(0.25,), precision=profile)
+
+
+def test_one_frame_changes_exposure_per_primitive(results):
+    # The "strips" frame draws one primitive per exposure, each with its own set-up; every strip
+    # shows the same pixels as the full-frame draw of its exposure (same texcoords per column).
+    res, _ = results
+    frame = res.hdr["strips"][..., :3].astype(np.float64)
+    w = frame.shape[1]
+    n = len(C.EXPOSURES)
+    for i, e in enumerate(C.EXPOSURES):
+        x0, x1 = i * w // n, (i + 1) * w // n
+        d = np.abs(frame[:, x0:x1] - res.display[e][:, x0:x1]) * 255
+        assert d.max() <= 1.0 + 1e-9 and np.mean(d == 0) > 0.95

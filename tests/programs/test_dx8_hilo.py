@@ -109,3 +109,10 @@ def test_runs_under_other_profiles(scene, profile, listing_kind):
 def test_ts_twin_needs_texture_shaders(scene, profile):
     with pytest.raises(rg.ProfileError):
         T.run(scene, size=SIZE, exposures=(0.25,), precision=profile, listing_kind="nvparse")
+
+
+@pytest.mark.parametrize("listing_kind", ["psh", "nvparse"])
+def test_geforce2_cannot_run_it(scene, listing_kind):
+    # nv10 has register combiners but neither pixel shaders nor texture shaders.
+    with pytest.raises(rg.ProfileError):
+        T.run(scene, size=SIZE, exposures=(0.25,), precision="nv10", listing_kind=listing_kind)

@@ -135,3 +135,9 @@ def test_bad_options_are_errors(scene):
         I.irradiance_cube(scene, "monte-carlo")
     with pytest.raises(rg.Error):
         I.run(scene, size=(16, 16), shader="ps_1_4")
+
+
+@pytest.mark.parametrize("shader,profile", [("ps_1_1", "nv10"), ("ps_2_0", "r200")])
+def test_profiles_without_the_shader_model_refuse(scene, shader, profile):
+    with pytest.raises(rg.ProfileError):
+        I.run(scene, size=(16, 16), exposures=(1.0,), shader=shader, precision=profile)

@@ -137,3 +137,8 @@ def test_pass_count_is_limited_to_eight():
         K.ideal(_scene(), size=(48, 24), passes=(0,) * 9)
     with pytest.raises(rg.Error):
         K.run(_scene(), size=(48, 24), passes=())
+
+
+def test_geforce2_cannot_run_ps_1_1():
+    with pytest.raises(rg.ProfileError):
+        K.run(_scene(), size=(48, 24), exposures=(1.0,), precision="nv10")
