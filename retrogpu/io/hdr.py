@@ -320,6 +320,6 @@ def write_hdr(path, rgb, overwrite=False, exposure=None, rle=True):
     """
     try:
         blob = encode_hdr(rgb, exposure=exposure, rle=rle)
-    except ValueError as exc:
-        raise ImageFileError(path, str(exc)) from None
+    except (ValueError, TypeError) as exc:
+        raise ImageFileError(path, f"cannot write this array: {exc}") from None
     return atomic_write(path, blob, overwrite)

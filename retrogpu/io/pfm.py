@@ -74,6 +74,6 @@ def write_pfm(path, array, overwrite=False):
     """Write a PFM file atomically (bottom-to-top rows, little-endian)."""
     try:
         blob = encode_pfm(array)
-    except ValueError as exc:
-        raise ImageFileError(path, str(exc)) from None
+    except (ValueError, TypeError) as exc:
+        raise ImageFileError(path, f"cannot write this array: {exc}") from None
     return atomic_write(path, blob, overwrite)

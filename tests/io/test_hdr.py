@@ -196,3 +196,10 @@ def test_write_is_atomic_and_does_not_overwrite(tmp_path):
         io.write_image(tmp_path / "b.hdr", np.zeros((2, 2, 5)))
     with pytest.raises(retrogpu.ImageFileError, match="extension"):
         io.write_image(tmp_path / "b.tiff", np.zeros((2, 2, 3)))
+
+
+def test_non_numeric_arrays_are_refused_by_every_writer(tmp_path):
+    for ext in (".hdr", ".pfm", ".exr", ".png"):
+        with pytest.raises(retrogpu.ImageFileError, match=ext.strip(".")):
+            io.write_image(tmp_path / f"s{ext}", np.array([["a", "b"]]))
+    assert list(tmp_path.iterdir()) == []
