@@ -48,7 +48,9 @@ def _direct(program, profile="nv20", exe="reference"):
     return run(a, RunInputs(n, attributes=attrs, textures=textures, samplers=samplers)).outputs[0]
 
 
-@pytest.mark.parametrize("exe", ["reference", "fast"])
+# The reference executor only: tests/exec proves the fast executor bit-identical to it, and its
+# numba compile (~140 s cold on this machine) would blow this area's test budget.
+@pytest.mark.parametrize("exe", ["reference"])
 def test_slide13_twin_same_values_through_the_executors(exe):
     ps = rg.shader(SLIDE13_PS)
     gl = link(parse(SLIDE13_TS), parse(SLIDE13_RC))
@@ -89,7 +91,7 @@ def _slide13_draw(program, executor):
     return dev.target.texels.copy()
 
 
-@pytest.mark.parametrize("executor", ["reference", "fast"])
+@pytest.mark.parametrize("executor", ["reference"])
 def test_slide13_opengl_twin_gives_the_same_pixels(executor):
     ps = rg.shader(SLIDE13_PS)
     gl = link(parse(SLIDE13_TS), parse(SLIDE13_RC))
