@@ -219,3 +219,14 @@ def test_defaults_are_d3d7():
     t, d = CASES["tex0"], CASES["diffuse"]
     assert np.abs(out[:, :3] - t[:, :3] * d[:, :3]).max() <= 1 / 255 + 1e-9
     assert np.allclose(out[:, 3], t[:, 3], atol=1e-12)
+
+
+def test_texcoordindex_selects_the_coordinate_set():
+    # stage 0 samples texture 0 with texture-coordinate set 1 (which addresses texel K-1-j)
+    tc = np.zeros((K, 4))
+    tc[:, 0] = (K - 1 - np.arange(K) + 0.5) / K
+    tc[:, 1] = 0.5
+    tc[:, 3] = 1
+    out = _run([dict(colorop="SELECTARG1", colorarg1="TEXTURE", alphaop="SELECTARG1", alphaarg1="TEXTURE",
+                     texcoordindex=1)], per_pixel={Reg(File.TEXCOORD, 1): np.repeat(tc, 4, axis=0)})
+    assert np.allclose(out, CASES["tex0"][::-1], atol=1e-12)
