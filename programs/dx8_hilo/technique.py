@@ -187,7 +187,7 @@ def draw(dev, program, cube_rg, cube_b, lut, exposure, v_max, size, cube_filter=
 
 
 def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), executor="fast",
-        listing_kind="psh", cube_size=None, cube_filter="linear"):
+        listing_kind="psh", cube_size=None, cube_filter="linear", twin=True):
     """Render the face views of ``scene`` at each exposure through the emulated device.
 
     Parameters
@@ -201,6 +201,8 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
     cube_size : face size of the HILO cube maps (default: the face-view size, so that each pixel
         centre samples a texel centre).
     cube_filter : filter of the HILO cube maps (``"linear"`` as the talk says, or ``"point"``).
+    twin : also run the other listing and return both as ``variants`` (``"ps_1_1"``, ``"ts_rc"``);
+        a profile that cannot run one of them leaves it out and says so in ``notes``.
     """
     import retrogpu as rg
     from retrogpu.analysis.result import TechniqueResult
@@ -222,12 +224,25 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
         draw(dev, program, cube_rg, cube_b, lut, e, v_max, size, cube_filter)
         img = np.asarray(dev.target.values, dtype=np.float64)
         display[float(e)] = img[..., :3].copy()
-    return TechniqueResult(
+    result = TechniqueResult(
         display=display, hdr=hdr, passes=2 * 6, fetches_per_pixel=2 * 2.0,
         bytes_per_texel=2 * 4.0, profile=str(getattr(dev, "profile_name", precision)),
         notes=(f"gamma {GAMMA_ENCODE} HILO16 cubes {n}^2x6, v_max {v_max:.4g}, LUT {LUT_SIZE}^2 "
                f"{LUT_FORMAT}; listing {listing_kind}"),
         name=NAME, extra={"v_max": v_max, "cube_size": n, "face_size": f})
+    if not twin:
+        return result
+    other = "nvparse" if listing_kind == "psh" else "psh"
+    label = {"psh": "ps_1_1", "nvparse": "ts_rc"}
+    from dataclasses import replace
+    result.variants[label[listing_kind]] = replace(result, variants={})
+    try:
+        result.variants[label[other]] = run(scene, precision=precision, exposures=exposures, size=size,
+                                            executor=executor, listing_kind=other, cube_size=cube_size,
+                                            cube_filter=cube_filter, twin=False)
+    except rg.ProfileError as exc:
+        result.notes += f"; {label[other]} not run: {exc}"
+    return result
 
 
 def ideal(scene, *, exposures=EXPOSURES, size=(256, 128), cube_size=None):

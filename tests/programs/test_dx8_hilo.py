@@ -77,7 +77,7 @@ def test_exposure_texcoord_is_a_gamma_space_multiply():
 
 
 def test_ts_rc_twin_gives_identical_pixels(scene, emulated):
-    twin = T.run(scene, size=SIZE, listing_kind="nvparse")
+    twin = emulated.variants["ts_rc"]
     for e in T.EXPOSURES:
         a = np.asarray(emulated.display[e], np.float32).view(np.uint32)
         b = np.asarray(twin.display[e], np.float32).view(np.uint32)
@@ -116,3 +116,10 @@ def test_geforce2_cannot_run_it(scene, listing_kind):
     # nv10 has register combiners but neither pixel shaders nor texture shaders.
     with pytest.raises(rg.ProfileError):
         T.run(scene, size=SIZE, exposures=(0.25,), precision="nv10", listing_kind=listing_kind)
+
+
+def test_twin_variants_and_refusal_note(scene):
+    res = T.run(scene, size=SIZE, exposures=(0.25,), precision="r300")
+    assert list(res.variants) == ["ps_1_1"] and "ts_rc not run" in res.notes
+    alone = T.run(scene, size=SIZE, exposures=(0.25,), twin=False)
+    assert alone.variants == {}
