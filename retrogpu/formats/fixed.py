@@ -69,7 +69,7 @@ class FixedFormat(Format):
     lo: int = 0
     hi: int = 255
     rounding: str = NEAREST_EVEN
-    notes: str = field(default="", compare=False)
+    notes: str = field(default="", compare=False, repr=False)
 
     def __post_init__(self):
         for attr in ("bits", "scale", "lo", "hi"):

@@ -60,7 +60,7 @@ class FloatFormat(Format):
     denormals: bool = True
     rounding: str = NEAREST_EVEN
     overflow: str = "inf"
-    notes: str = field(default="", compare=False)
+    notes: str = field(default="", compare=False, repr=False)
 
     def __post_init__(self):
         if self.bias is None:
