@@ -22,7 +22,7 @@ __all__ = ["sample_packed", "sample_one", "project_inplace"]
 
 _LIM = COORD_LIMIT
 _FILTER, _MIP, _AU, _AV = ROW.FILTER, ROW.MIP, ROW.AU, ROW.AV
-_BR, _BIAS, _WBITS = ROW.BR, ROW.BIAS, ROW.WBITS
+_BR, _BIAS, _WBITS, _WROUND = ROW.BR, ROW.BIAS, ROW.WBITS, ROW.WROUND
 
 
 @njit(cache=True, inline="always")
@@ -106,8 +106,9 @@ def _level_sample(data, meta, row, face, lvl, s, t, res):
     wb = row[_WBITS]
     if wb >= 0:
         scale = 2.0 ** wb
-        a = np.floor(a * scale + 0.5) / scale
-        b = np.floor(b * scale + 0.5) / scale
+        half = row[_WROUND]
+        a = np.floor(a * scale + half) / scale
+        b = np.floor(b * scale + half) / scale
         if a >= 1.0:
             i0 += 1
             a = 0.0

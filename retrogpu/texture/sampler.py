@@ -8,7 +8,9 @@ Addressing Modes" pages):
   result = lerp(lerp(T00, T10, α), lerp(T01, T11, α), β) with lerp(p, q, w) = p + w·(q − p)
   (= the weighted sum (1−α)(1−β)T00 + α(1−β)T10 + (1−α)βT01 + αβT11, and exact for constant
   channels). ``weight_bits=k`` rounds α, β to k fractional bits first (D3D10: 6, D3D11: 8
-  subtexel bits; D3D9 hardware unspecified).
+  subtexel bits; D3D9 hardware unspecified), to nearest (ties up) or, with
+  ``weight_rounding="truncate"``, down. Unverified: which one 2000-2004 hardware did; D3D11.3
+  only requires >= 8 bits (§7.18.16.1).
 * Address modes on the integer texel index i of a level of size n: WRAP i mod n; MIRROR
   m = i mod 2n, m < n ? m : 2n−1−m; CLAMP clamp(i, 0, n−1); BORDER out-of-range taps return
   the border colour; MIRRORONCE i < 0 ? −1−i : i, then clamp.
@@ -41,13 +43,15 @@ FILTERS = {"point": 1, "linear": 2}
 MIPS = {"none": 0, "point": 1, "linear": 2}
 #: D3DTEXTUREADDRESS values.
 ADDRESS_MODES = {"wrap": 1, "mirror": 2, "clamp": 3, "border": 4, "mirroronce": 5}
+#: Bilinear weight quantization: + 0.5 before the floor, or none.
+WEIGHT_ROUNDING = {"nearest": 0.5, "truncate": 0.0}
 
 
 class ROW:
     """Field positions in `SamplerState.row()`."""
 
-    FILTER, MIP, AU, AV, AW, BR, BG, BB, BA, BIAS, WBITS = range(11)
-    LEN = 11
+    FILTER, MIP, AU, AV, AW, BR, BG, BB, BA, BIAS, WBITS, WROUND = range(12)
+    LEN = 12
 
 
 def _mode(name, table, what):
@@ -74,6 +78,8 @@ class SamplerState:
         D3DSAMP_MIPMAPLODBIAS, added to the per-pixel level.
     weight_bits : int or None
         Fractional bits of the bilinear weights (None = exact float64).
+    weight_rounding : {"nearest", "truncate"}
+        How α, β are cut to ``weight_bits``.
     """
 
     filter: str = "point"
@@ -84,6 +90,7 @@ class SamplerState:
     border: tuple = (0.0, 0.0, 0.0, 0.0)
     lod_bias: float = 0.0
     weight_bits: int | None = None
+    weight_rounding: str = "nearest"
 
     def __post_init__(self):
         object.__setattr__(self, "filter", _mode(self.filter, FILTERS, "filter"))
@@ -100,6 +107,8 @@ class SamplerState:
             if not 0 <= wb <= 30:
                 raise FormatError(f"weight_bits must be in [0, 30] or None, got {self.weight_bits!r}")
             object.__setattr__(self, "weight_bits", wb)
+        if self.weight_rounding not in WEIGHT_ROUNDING:
+            raise FormatError(f"weight_rounding must be one of {tuple(WEIGHT_ROUNDING)}, got {self.weight_rounding!r}")
 
     @classmethod
     def make(cls, address=None, **kw):
@@ -121,6 +130,7 @@ class SamplerState:
         r[ROW.BR:ROW.BA + 1] = self.border
         r[ROW.BIAS] = self.lod_bias
         r[ROW.WBITS] = -1.0 if self.weight_bits is None else float(self.weight_bits)
+        r[ROW.WROUND] = WEIGHT_ROUNDING[self.weight_rounding]
         return r
 
 
@@ -255,8 +265,9 @@ def _level_sample(data4, meta, row, face, lvl, s, t):
     wb = row[ROW.WBITS]
     if wb >= 0:
         scale = 2.0 ** wb
-        a = np.floor(a * scale + 0.5) / scale
-        b = np.floor(b * scale + 0.5) / scale
+        half = row[ROW.WROUND]
+        a = np.floor(a * scale + half) / scale
+        b = np.floor(b * scale + half) / scale
         ca = a >= 1.0
         cb = b >= 1.0
         i0 = np.where(ca, i0 + 1, i0)

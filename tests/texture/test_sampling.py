@@ -49,7 +49,8 @@ def ref_level(img, s, t, smp):
     x, y = s * w - 0.5, t * h - 0.5
     if smp.weight_bits is not None:  # quantize the texel-space coordinate to k fraction bits
         k = 2.0 ** smp.weight_bits
-        x, y = math.floor(x * k + 0.5) / k, math.floor(y * k + 0.5) / k
+        r = 0.5 if smp.weight_rounding == "nearest" else 0.0
+        x, y = math.floor(x * k + r) / k, math.floor(y * k + r) / k
     i0, j0 = math.floor(x), math.floor(y)
     a, b = x - i0, y - j0
     return ((1 - a) * (1 - b) * ref_tap(img, i0, j0, smp) + a * (1 - b) * ref_tap(img, i0 + 1, j0, smp)
@@ -84,7 +85,8 @@ samplers = st.builds(
     filter=st.sampled_from(["point", "linear"]),
     address_u=st.sampled_from(MODES), address_v=st.sampled_from(MODES),
     border=st.tuples(*[st.sampled_from([0.0, 1.0, -0.5, 0.25])] * 4),
-    weight_bits=st.sampled_from([None, None, 0, 1, 4, 6, 8]))
+    weight_bits=st.sampled_from([None, None, 0, 1, 4, 6, 8]),
+    weight_rounding=st.sampled_from(["nearest", "truncate"]))
 
 
 @st.composite
@@ -213,7 +215,8 @@ def test_numba_sample_packed_equals_numpy_bit_for_bit(seed, kind, size, smp, mip
     tex = Texture.from_array(rng.uniform(-1, 1, shape), format="V16U16", kind=kind, mips=True,
                              hilo_third=third)
     smp = SamplerState(filter=smp.filter, mip=mip, address_u=smp.address_u, address_v=smp.address_v,
-                       border=smp.border, weight_bits=smp.weight_bits, lod_bias=0.25)
+                       border=smp.border, weight_bits=smp.weight_bits, lod_bias=0.25,
+                       weight_rounding=smp.weight_rounding)
     arr = np.array(rows, dtype=np.float64)
     coords, lod = np.ascontiguousarray(arr[:, :3]), np.ascontiguousarray(arr[:, 3])
     want = sample(tex, smp, coords, lod)
@@ -221,3 +224,21 @@ def test_numba_sample_packed_equals_numpy_bit_for_bit(seed, kind, size, smp, mip
     got = np.empty_like(want)
     fast.sample_packed(data, meta, smp.row(), coords, lod, got)
     np.testing.assert_array_equal(got.view(np.uint64), want.view(np.uint64))
+
+
+def test_weight_bits_round_or_truncate():
+    tex = Texture.from_texels(np.array([[[0], [255]]], dtype=np.uint8), format="L8")
+    # s·W − 0.5 = 0.8 -> alpha 0.8 between the two texels
+    s = (0.8 + 0.5) / 2
+    exact = SamplerState(filter="linear", address_u="clamp", address_v="clamp")
+    assert abs(sample(tex, exact, [[s, 0.5]])[0, 0] - 0.8) < 1e-15
+    near = SamplerState(filter="linear", address_u="clamp", address_v="clamp", weight_bits=2)
+    trunc = SamplerState(filter="linear", address_u="clamp", address_v="clamp", weight_bits=2,
+                         weight_rounding="truncate")
+    assert sample(tex, near, [[s, 0.5]])[0, 0] == 0.75  # 0.8 -> 3/4
+    assert sample(tex, trunc, [[s, 0.5]])[0, 0] == 0.75
+    s = (0.9 + 0.5) / 2
+    assert sample(tex, near, [[s, 0.5]])[0, 0] == 1.0  # 0.9 -> 4/4: carries into the next texel
+    assert sample(tex, trunc, [[s, 0.5]])[0, 0] == 0.75
+    with pytest.raises(retrogpu.FormatError):
+        SamplerState(weight_rounding="up")
