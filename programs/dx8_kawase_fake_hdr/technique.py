@@ -13,7 +13,14 @@ Reconstructed (spec §3 / §11: "exact lerp weights: not found"): ``LERP = 0.5``
 sequence (0, 1, 2, 2, 3), the one said to match a 35×35 Gaussian. The per-axis variance of a pass
 is (k² + (k+1)²)/2, so (0, 1, 2, 2, 3) gives 28.5 px².
 
-The RGBE8 variant of the demo is not implemented (see README.md).
+RGBE8 variant (``variant="rgbe8"``, RECONSTRUCTED: the demo's formulas were not found): the scene
+is stored as RGBE8 (Radiance ``setcolr`` codes, `retrogpu.io.hdr.float_to_rgbe`) in three
+A8R8G8B8 textures laid out (m_c, 0, 0, E), one per colour channel, sampled with POINT filtering
+(RGBE cannot be filtered). ``rgbe_decode.psh`` decodes with ``texreg2ar`` into a 256×256 LUT
+holding clamp(e·(m + ½)·2^(E − 136)), one channel per pass (D3DRS_COLORWRITEENABLE). The frame S
+is decoded at the exposure e and the bloom source at e/4, so the blur sees two stops above white
+that an RGBA8 frame clips; ``kawase_final_rgbe.psh`` restores ×4 (saturated) and lerps:
+out = (1 − w)·S + w·min(1, 4·blur(clamp(e·v/4))).
 """
 
 from __future__ import annotations
@@ -36,6 +43,10 @@ MAX_PASSES = 8
 #: Unverified (spec §11, not found): weight of the blurred image in the final lerp.
 LERP = 0.5
 FRAME_FORMAT = "A8R8G8B8"
+#: RGBE8 variant (reconstruction): the bloom source is the frame at exposure / HEADROOM.
+HEADROOM = 4.0
+#: Radiance RGBE: E = 0 is black, else value = (m + ½)·2^(E − 136) (`retrogpu.io.hdr`).
+RGBE_LUT_SIZE = 256
 
 
 def listing(name: str) -> str:
@@ -114,13 +125,64 @@ def _frame(scene, exposure):
     return rg.Texture.from_array(rgba, format=FRAME_FORMAT)
 
 
+def rgbe_lut(exposure: float) -> np.ndarray:
+    """The decode LUT (256×256×4 floats, row = mantissa byte, column = exponent byte):
+    clamp(e·(m + ½)·2^(E − 136)), 0 for E = 0 (Radiance ``colr_color``); the texture rounds it."""
+    from retrogpu.io.hdr import rgbe_to_float
+    m, E = np.meshgrid(np.arange(RGBE_LUT_SIZE), np.arange(RGBE_LUT_SIZE), indexing="ij")
+    codes = np.stack([m, m, m, E], axis=-1).astype(np.uint8)
+    v = np.asarray(rgbe_to_float(codes), dtype=np.float64)[..., 0]
+    f = np.clip(exposure * v, 0.0, 1.0)
+    return np.stack([f, f, f, np.ones_like(f)], axis=-1)
+
+
+def rgbe_channel_textures(scene):
+    """Three A8R8G8B8 textures (m_c, 0, 0, E) of the scene's RGBE8 codes, c = R, G, B."""
+    import retrogpu as rg
+    from retrogpu.io.hdr import float_to_rgbe
+    codes = np.asarray(float_to_rgbe(np.asarray(scene, dtype=np.float64)[..., :3]), dtype=np.int64)
+    out = []
+    for c in range(3):
+        t = np.zeros(codes.shape, dtype=np.int64)
+        t[..., 0] = codes[..., c]
+        t[..., 3] = codes[..., 3]
+        out.append(rg.Texture.from_texels(t, format="A8R8G8B8"))
+    return out
+
+
+def _decode_rgbe(dev, chans, exposure, pos, uv, fmt):
+    """Three masked passes: the RGBE8 frame decoded at ``exposure`` into the target."""
+    import retrogpu as rg
+    lut = rg.Texture.from_array(rgbe_lut(exposure), format="A8R8G8B8")
+    dev.set_pixel_shader(rg.shader(listing("rgbe_decode.psh")))
+    _bind(dev, 1, lut)
+    dev.set_sampler(0, filter="point", address="clamp")
+    dev.set_sampler(1, filter="point", address="clamp")
+    dev.clear((0.0, 0.0, 0.0, 1.0))
+    for mask, t in zip("rgb", chans):
+        _bind(dev, 0, t)
+        dev.set_render_state(color_write_enable=mask)
+        dev.draw_quad(positions=pos, pretransformed=True, texcoords={0: uv})
+    dev.set_render_state(color_write_enable="rgba")
+    return _texture_of(dev, fmt)
+
+
 def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), executor="fast",
-        passes=KAWASE_PASSES, lerp=LERP, target_format=None):
+        passes=KAWASE_PASSES, lerp=LERP, target_format=None, variant="rgba8", variants=True):
     """Fake HDR of ``scene`` at each exposure through the emulated device.
 
     ``target_format`` defaults to ``A8R8G8B8`` (the DX8 path); ``A32B32G32R32F`` under a DX9
-    profile gives the FP32 reference path.
+    profile gives the FP32 reference path. ``variant`` is ``"rgba8"`` or ``"rgbe8"``; with
+    ``variants=True`` both are run and returned as ``variants`` (the parent shows ``variant``).
     """
+    if variants:
+        from dataclasses import replace
+        kw = dict(precision=precision, exposures=exposures, size=size, executor=executor,
+                  passes=passes, lerp=lerp, target_format=target_format, variants=False)
+        main = run(scene, variant=variant, **kw)
+        other = "rgbe8" if variant == "rgba8" else "rgba8"
+        main.variants = {variant: replace(main, variants={}), other: run(scene, variant=other, **kw)}
+        return main
     import retrogpu as rg
     from retrogpu.analysis.result import TechniqueResult
 
@@ -130,19 +192,28 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
     pos, uv = _full_quad(w, h)
     copy = rg.shader(listing("copy.psh"))
     final = rg.shader(listing("kawase_final.psh"))
+    final_rgbe = rg.shader(listing("kawase_final_rgbe.psh"))
     dev = rg.Device(w, h, precision=precision, executor=executor)
     dev.set_render_target(format=fmt)
     display, hdr = {}, {}
+    if variant not in ("rgba8", "rgbe8"):
+        raise rg.Error(f"variant must be 'rgba8' or 'rgbe8', got {variant!r}")
+    chans = rgbe_channel_textures(scene) if variant == "rgbe8" else None
     for e in exposures:
-        dev.set_pixel_shader(copy)
-        _bind(dev, 0, _frame(scene, e))
-        dev.set_sampler(0, filter="linear", address="clamp")
-        dev.clear((0.0, 0.0, 0.0, 1.0))
-        dev.draw_quad(positions=pos, pretransformed=True, texcoords={0: uv})
-        original = _texture_of(dev, fmt)
-        blurred = blur_passes(dev, original, ks, target_format=fmt)
-        dev.set_pixel_shader(final)
+        if variant == "rgba8":
+            dev.set_pixel_shader(copy)
+            _bind(dev, 0, _frame(scene, e))
+            dev.set_sampler(0, filter="linear", address="clamp")
+            dev.clear((0.0, 0.0, 0.0, 1.0))
+            dev.draw_quad(positions=pos, pretransformed=True, texcoords={0: uv})
+            original = source = _texture_of(dev, fmt)
+        else:
+            original = _decode_rgbe(dev, chans, e, pos, uv, fmt)
+            source = _decode_rgbe(dev, chans, e / HEADROOM, pos, uv, fmt)
+        blurred = blur_passes(dev, source, ks, target_format=fmt)
+        dev.set_pixel_shader(final if variant == "rgba8" else final_rgbe)
         dev.set_constant(0, (lerp, lerp, lerp, lerp))
+        dev.set_constant(1, (1.0, 1.0, 1.0, 1.0))
         for stage, t in ((0, original), (1, blurred)):
             _bind(dev, stage, t)
             dev.set_sampler(stage, filter="point", address="clamp")
@@ -150,12 +221,14 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
         dev.draw_quad(positions=pos, pretransformed=True, texcoords={0: uv, 1: uv})
         img = np.asarray(dev.target.values, dtype=np.float64)
         display[float(e)] = np.clip(img[..., :3], 0.0, 1.0)
-        hdr[f"bloom_{e:g}"] = np.asarray(blurred.values, dtype=np.float32)[0] if blurred.values.ndim == 4 \
-            else np.asarray(blurred.values, dtype=np.float32)
+        bv = np.asarray(blurred.values, dtype=np.float32)
+        hdr[f"bloom_{e:g}"] = bv[0] if bv.ndim == 4 else bv
+    npass = len(ks) + 2 if variant == "rgba8" else len(ks) + 7
     return TechniqueResult(
-        display=display, hdr=hdr, passes=len(ks) + 2, fetches_per_pixel=1 + 4 * len(ks) + 2,
+        display=display, hdr=hdr, passes=npass,
+        fetches_per_pixel=(1 if variant == "rgba8" else 12) + 4 * len(ks) + 2,
         bytes_per_texel=4.0 if fmt == "A8R8G8B8" else 16.0, profile=str(precision),
-        notes=f"passes {ks}, lerp {lerp} (reconstructed), target {fmt}", name=NAME,
+        notes=f"{variant}: passes {ks}, lerp {lerp} (reconstructed), target {fmt}", name=NAME,
         extra={"passes": ks, "variance": sum(pass_variance(k) for k in ks)})
 
 
@@ -173,8 +246,10 @@ def ideal_blur(img, ks):
     return a
 
 
-def ideal(scene, *, exposures=EXPOSURES, size=(256, 128), passes=KAWASE_PASSES, lerp=LERP):
-    """Float64 of the same formulas on the unquantized frame clamp(e·v)."""
+def ideal(scene, *, exposures=EXPOSURES, size=(256, 128), passes=KAWASE_PASSES, lerp=LERP,
+          variant="rgba8"):
+    """Float64 of the same formulas on the unquantized frame clamp(e·v) (``"rgba8"``), or with the
+    bloom of clamp(e·v/4) restored ×4 and clamped (``"rgbe8"``)."""
     from retrogpu.analysis.filters import bilinear, pixel_centres
     from retrogpu.analysis.result import TechniqueResult
 
@@ -184,7 +259,11 @@ def ideal(scene, *, exposures=EXPOSURES, size=(256, 128), passes=KAWASE_PASSES, 
     display = {}
     for e in exposures:
         frame = bilinear(np.clip(s * e, 0.0, 1.0), u, v)
-        blurred = ideal_blur(frame, passes)
+        if variant == "rgbe8":
+            src = bilinear(np.clip(s * (e / HEADROOM), 0.0, 1.0), u, v)
+            blurred = np.minimum(1.0, HEADROOM * ideal_blur(src, passes))
+        else:
+            blurred = ideal_blur(frame, passes)
         display[float(e)] = np.clip((1.0 - lerp) * frame + lerp * blurred, 0.0, 1.0)
     return TechniqueResult(display=display, passes=0, profile="float64", name=NAME,
                            notes="float64 frame, exact bilinear taps and lerp")

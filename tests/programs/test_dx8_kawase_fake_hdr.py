@@ -105,7 +105,7 @@ def test_technique_matches_ideal_under_nv20():
     # the metric's rounding of the ideal (≤ ½). Output size = scene size: the copy is exact.
     sc = _scene()
     size = (sc.shape[1], sc.shape[0])
-    res = K.run(sc, size=size, exposures=(1.0, 0.25))
+    res = K.run(sc, size=size, exposures=(1.0, 0.25), variants=False)
     ref = K.ideal(sc, size=size, exposures=(1.0, 0.25))
     bound = 0.5 + K.LERP * PASS_BUDGET * len(SEQ) + 0.5 + 0.5 + 0.5
     for e in (1.0, 0.25):
@@ -117,7 +117,8 @@ def test_technique_matches_ideal_under_nv20():
 def test_technique_fp32_under_refrast_is_nearly_exact():
     sc = _scene()
     size = (sc.shape[1], sc.shape[0])
-    res = K.run(sc, size=size, exposures=(0.25,), precision="refrast", target_format="A32B32G32R32F")
+    res = K.run(sc, size=size, exposures=(0.25,), precision="refrast", target_format="A32B32G32R32F",
+                variants=False)
     ref = K.ideal(sc, size=size, exposures=(0.25,))
     # only the frame's 8-bit storage (≤ ½ step) and the metric (≤ ½) remain
     assert metrics.display_error(res.display[0.25], ref.display[0.25]).max <= 1.0
@@ -127,7 +128,7 @@ def test_technique_fp32_under_refrast_is_nearly_exact():
 def test_runs_under_other_profiles(profile):
     sc = _scene()
     size = (sc.shape[1], sc.shape[0])
-    res = K.run(sc, size=size, exposures=(1.0,), precision=profile)
+    res = K.run(sc, size=size, exposures=(1.0,), precision=profile, variants=False)
     ref = K.ideal(sc, size=size, exposures=(1.0,))
     assert metrics.display_error(res.display[1.0], ref.display[1.0]).max <= 0.5 + 0.5 * 1.25 * 5 + 1.5
 
@@ -142,3 +143,38 @@ def test_pass_count_is_limited_to_eight():
 def test_geforce2_cannot_run_ps_1_1():
     with pytest.raises(rg.ProfileError):
         K.run(_scene(), size=(48, 24), exposures=(1.0,), precision="nv10")
+
+
+def test_rgbe8_variant_matches_its_ideal():
+    # Causes, in 8-bit steps at display scale (w = ½):
+    # * RGBE8 storage: truncated mantissas decoded with +½, so |Δv| ≤ ½·2^(E−136) per texel;
+    #   in the frame (exposure e) that is ≤ ½·e·step·255, in the bloom source (e/4) a quarter;
+    # * the decode LUT texels rounded to 8 bits (≤ ½) and the texel entering n/255 (exact);
+    # * the bloom source through 5 passes (≤ 1.25 each), then ×4 (mul_x4_sat) and weight w;
+    # * the lerp constant and rounding (≤ ½ + ½) and the metric (≤ ½).
+    from retrogpu.io.hdr import float_to_rgbe
+    sc = _scene()
+    size = (sc.shape[1], sc.shape[0])
+    codes = np.asarray(float_to_rgbe(sc.astype(np.float64)), dtype=np.int64)
+    step = np.ldexp(1.0, int(codes[..., 3].max()) - 136)
+    res = K.run(sc, size=size, exposures=(1.0, 0.25), variant="rgbe8", variants=False)
+    ref = K.ideal(sc, size=size, exposures=(1.0, 0.25), variant="rgbe8")
+    w = K.LERP
+    for e in (1.0, 0.25):
+        frame = 0.5 * e * step * 255 + 0.5
+        bloom = K.HEADROOM * (0.5 * e / K.HEADROOM * step * 255 + 0.5 + PASS_BUDGET * len(SEQ))
+        bound = (1 - w) * frame + w * bloom + 0.5 + 0.5 + 0.5
+        err = metrics.display_error(res.display[e], ref.display[e])
+        assert err.max <= bound, (e, err, bound)
+    assert res.passes == len(SEQ) + 7
+
+
+def test_rgbe8_headroom_brightens_the_bloom_of_bright_sources():
+    # RGBA8 clips the frame at 1 before blurring; RGBE8 keeps two more stops, so around the bright
+    # lobe (8x white at e = 1) its glow is brighter.
+    sc = _scene()
+    size = (sc.shape[1], sc.shape[0])
+    res = K.run(sc, size=size, exposures=(1.0,))
+    a, b = res.variants["rgba8"].display[1.0], res.variants["rgbe8"].display[1.0]
+    assert (b - a).max() > 10 / 255
+    assert set(res.variants) == {"rgba8", "rgbe8"}
