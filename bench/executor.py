@@ -47,9 +47,8 @@ WEIGHTS = np.array([1, 6, 15, 20, 15, 6, 1], dtype=np.float64) / 64.0
 
 
 @njit(parallel=True, cache=True)
-def blur_fp32(src, out, du):
+def blur_fp32(src, out, du, wts):
     h, w = src.shape[0], src.shape[1]
-    wts = np.array([1, 6, 15, 20, 15, 6, 1], dtype=np.float32) / np.float32(64)
     for y in prange(h):
         for x in range(w):
             u0 = (np.float32(x) + np.float32(0.5)) / np.float32(w)
@@ -173,7 +172,7 @@ def main(argv=None):
     tc1, tc2 = np.array([0.75, 0.0, 0.0625]), np.array([0.0, 1.5, -0.125])
     r32, r9 = formats.FP32.kernel_row(), formats.S9_NV.kernel_row()
     hand = {
-        "fp32": lambda: blur_fp32(img, out, np.float32(du)),
+        "fp32": lambda: blur_fp32(img, out, np.float32(du), WEIGHTS.astype(np.float32)),
         "fp24": lambda: blur_rounded(img.astype(np.float64), out64, du, fp24),
         "fp16": lambda: blur_rounded(img.astype(np.float64), out64, du, fp16),
         "s13": lambda: slide13_hand(dvec, data, meta, r0, ldata, lmeta, r2, tc1, tc2, r32, r9, s13_out),

@@ -26,7 +26,7 @@ __all__ = ["run", "encode", "TILE"]
 #: Pixels per tile (a multiple of 4: whole quads).
 TILE = 256
 #: Instructions per bundle the kernel stages before committing.
-MAX_BUNDLE = 16
+MAX_BUNDLE = 32
 
 OPS = list(Op)
 OPCODE = {op: i for i, op in enumerate(OPS)}

@@ -32,6 +32,9 @@ from .program import Bundle, Dst, File, Instr, Program, Reg, Src, attrs as make_
 
 __all__ = ["assign_formats", "texel_format", "ARITH_UNITS"]
 
+#: Input loads per prologue bundle.
+LOAD_BUNDLE = 8
+
 #: Units whose reads see a register in the arithmetic (combiner) format.
 ARITH_UNITS = ("alu", "final", "product")
 
@@ -167,10 +170,10 @@ def assign_formats(program: Program, profile, texture_signature=None) -> Program
         return replace(src, reg=x) if x is not None else src
 
     out: list[Bundle] = []
-    if first:
-        out.append(Bundle(tuple(first)))
-    if second:
-        out.append(Bundle(tuple(second)))
+    # Loads read only inputs and write distinct registers: any split into bundles is equivalent.
+    for group in (first, second):
+        for i in range(0, len(group), LOAD_BUNDLE):
+            out.append(Bundle(tuple(group[i:i + LOAD_BUNDLE])))
 
     # -- 3./4. destinations ---------------------------------------------------------------------
     reg_fmt: dict[Reg, object] = {}     # current format of TEX registers (ps_1_x / rc / d3d7)

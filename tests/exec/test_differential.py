@@ -1,7 +1,10 @@
 """The numba executor and the numpy reference agree bit for bit on generated programs and inputs,
 under every profile (CI: the suite's bounded example count; RETROGPU_LONG=1: the long campaign)."""
 
+from pathlib import Path
+
 import numpy as np
+import pytest
 from hypothesis import given, reject, strategies as st
 
 import retrogpu as rg
@@ -13,6 +16,7 @@ from retrogpu.texture.sampler import SamplerState
 
 from exec_helpers import make_inputs, make_textures
 
+ROOT = Path(__file__).resolve().parents[2]
 TEXTURES = make_textures(seed=3)
 SAMPLERS = {0: SamplerState(filter="linear", address_u="wrap", address_v="wrap"),
             1: SamplerState(filter="point", address_u="clamp", address_v="mirror"),
@@ -59,3 +63,23 @@ def test_fast_equals_reference_on_generated_programs(data, seed):
         reject()
     prog = assign_formats(parsed, prof, TEXTURES)
     _same(prog, make_inputs(n=16, seed=seed, textures=TEXTURES, samplers=SAMPLERS))
+
+
+LISTINGS = sorted(p for ext in ("psh", "rc") for p in (ROOT / "programs").glob(f"*/*.{ext}"))
+
+
+@pytest.mark.parametrize("path", LISTINGS, ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_fast_equals_reference_on_the_talk_listings(path):
+    prog = rg.shader(path.read_text(), filename=str(path))
+    ran = 0
+    for name in PROFILE_NAMES + ["nv10"]:
+        prof = PROFILES.get(name)
+        if prof is None:
+            continue
+        try:
+            prof.check_program(prog)
+        except rg.ProfileError:
+            continue
+        _same(assign_formats(prog, prof, TEXTURES), make_inputs(n=32, seed=7, textures=TEXTURES, samplers=SAMPLERS))
+        ran += 1
+    assert ran > 0
