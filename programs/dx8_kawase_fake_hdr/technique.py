@@ -19,8 +19,9 @@ A8R8G8B8 textures laid out (m_c, 0, 0, E), one per colour channel, sampled with 
 (RGBE cannot be filtered). ``rgbe_decode.psh`` decodes with ``texreg2ar`` into a 256×256 LUT
 holding clamp(e·(m + ½)·2^(E − 136)), one channel per pass (D3DRS_COLORWRITEENABLE). The frame S
 is decoded at the exposure e and the bloom source at e/4, so the blur sees two stops above white
-that an RGBA8 frame clips; ``kawase_final_rgbe.psh`` restores ×4 (saturated) and lerps:
-out = (1 − w)·S + w·min(1, 4·blur(clamp(e·v/4))).
+that an RGBA8 frame clips; ``kawase_final_rgbe.psh`` restores the scale, 4^(1/2.2) in the
+display-encoded frame (saturated), and lerps: out = (1 − w)·S + w·min(1, 4^(1/2.2)·blur(S/4)).
+Frames are display-encoded (gamma 2.2, as the 8-bit framebuffer of a DX8 game).
 """
 
 from __future__ import annotations
@@ -43,8 +44,12 @@ MAX_PASSES = 8
 #: Unverified (spec §11, not found): weight of the blurred image in the final lerp.
 LERP = 0.5
 FRAME_FORMAT = "A8R8G8B8"
-#: RGBE8 variant (reconstruction): the bloom source is the frame at exposure / HEADROOM.
+#: Unverified (as the other techniques): the frame is display-referred, gamma 2.2.
+GAMMA = 2.2
+#: RGBE8 variant (reconstruction): the bloom source is the frame at exposure / HEADROOM, so in the
+#: gamma-2.2 frame its scale is restored by HEADROOM^(1/2.2), built as ×2 (mul_x2) times c1.
 HEADROOM = 4.0
+GAIN = HEADROOM ** (1.0 / GAMMA)
 #: Radiance RGBE: E = 0 is black, else value = (m + ½)·2^(E − 136) (`retrogpu.io.hdr`).
 RGBE_LUT_SIZE = 256
 
@@ -120,19 +125,21 @@ def blur_passes(dev, source, ks, *, target_format):
 def _frame(scene, exposure):
     import retrogpu as rg
     s = np.asarray(scene, dtype=np.float64)[..., :3]
-    rgba = np.concatenate([s * exposure, np.ones(s.shape[:2] + (1,))], axis=-1)
-    # The LDR frame: the format clamps to [0, 1] and rounds to 8 bits.
+    rgba = np.concatenate([np.clip(s * exposure, 0.0, 1.0) ** (1.0 / GAMMA),
+                           np.ones(s.shape[:2] + (1,))], axis=-1)
+    # The LDR frame, display-encoded (gamma 2.2); the format rounds it to 8 bits.
     return rg.Texture.from_array(rgba, format=FRAME_FORMAT)
 
 
 def rgbe_lut(exposure: float) -> np.ndarray:
     """The decode LUT (256×256×4 floats, row = mantissa byte, column = exponent byte):
-    clamp(e·(m + ½)·2^(E − 136)), 0 for E = 0 (Radiance ``colr_color``); the texture rounds it."""
+    clamp(e·(m + ½)·2^(E − 136))^(1/2.2), 0 for E = 0 (Radiance ``colr_color``), display-encoded;
+    the texture rounds it."""
     from retrogpu.io.hdr import rgbe_to_float
     m, E = np.meshgrid(np.arange(RGBE_LUT_SIZE), np.arange(RGBE_LUT_SIZE), indexing="ij")
     codes = np.stack([m, m, m, E], axis=-1).astype(np.uint8)
     v = np.asarray(rgbe_to_float(codes), dtype=np.float64)[..., 0]
-    f = np.clip(exposure * v, 0.0, 1.0)
+    f = np.clip(exposure * v, 0.0, 1.0) ** (1.0 / GAMMA)
     return np.stack([f, f, f, np.ones_like(f)], axis=-1)
 
 
@@ -213,7 +220,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
         blurred = blur_passes(dev, source, ks, target_format=fmt)
         dev.set_pixel_shader(final if variant == "rgba8" else final_rgbe)
         dev.set_constant(0, (lerp, lerp, lerp, lerp))
-        dev.set_constant(1, (1.0, 1.0, 1.0, 1.0))
+        dev.set_constant(1, (GAIN / 2.0,) * 3 + (1.0,))
         for stage, t in ((0, original), (1, blurred)):
             _bind(dev, stage, t)
             dev.set_sampler(stage, filter="point", address="clamp")
@@ -248,8 +255,9 @@ def ideal_blur(img, ks):
 
 def ideal(scene, *, exposures=EXPOSURES, size=(256, 128), passes=KAWASE_PASSES, lerp=LERP,
           variant="rgba8"):
-    """Float64 of the same formulas on the unquantized frame clamp(e·v) (``"rgba8"``), or with the
-    bloom of clamp(e·v/4) restored ×4 and clamped (``"rgbe8"``)."""
+    """Float64 of the same formulas on the unquantized display frame clamp(e·v)^(1/2.2)
+    (``"rgba8"``), or with the bloom of clamp(e·v/4)^(1/2.2) restored by 4^(1/2.2) and clamped
+    (``"rgbe8"``)."""
     from retrogpu.analysis.filters import bilinear, pixel_centres
     from retrogpu.analysis.result import TechniqueResult
 
@@ -258,10 +266,10 @@ def ideal(scene, *, exposures=EXPOSURES, size=(256, 128), passes=KAWASE_PASSES, 
     u, v = pixel_centres(w, h)
     display = {}
     for e in exposures:
-        frame = bilinear(np.clip(s * e, 0.0, 1.0), u, v)
+        frame = bilinear(np.clip(s * e, 0.0, 1.0) ** (1.0 / GAMMA), u, v)
         if variant == "rgbe8":
-            src = bilinear(np.clip(s * (e / HEADROOM), 0.0, 1.0), u, v)
-            blurred = np.minimum(1.0, HEADROOM * ideal_blur(src, passes))
+            src = bilinear(np.clip(s * (e / HEADROOM), 0.0, 1.0) ** (1.0 / GAMMA), u, v)
+            blurred = np.minimum(1.0, GAIN * ideal_blur(src, passes))
         else:
             blurred = ideal_blur(frame, passes)
         display[float(e)] = np.clip((1.0 - lerp) * frame + lerp * blurred, 0.0, 1.0)

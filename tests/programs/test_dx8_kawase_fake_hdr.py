@@ -145,27 +145,41 @@ def test_geforce2_cannot_run_ps_1_1():
         K.run(_scene(), size=(48, 24), exposures=(1.0,), precision="nv10")
 
 
+def _gamma_error(x, d):
+    """Largest |f(y) − f(x)| for |y − x| ≤ d, f = clamp(·)^(1/2.2) (display units, arrays)."""
+    p = 1.0 / K.GAMMA
+    lo = np.maximum(x - d, 0.0)
+    with np.errstate(divide="ignore"):
+        slope = np.where(lo > 0, p * lo ** (p - 1.0) * d, np.inf)
+    err = np.minimum(d ** p, slope)           # f is concave and subadditive
+    return np.where(lo >= 1.0, 0.0, err)
+
+
 def test_rgbe8_variant_matches_its_ideal():
-    # Causes, in 8-bit steps at display scale (w = ½):
-    # * RGBE8 storage: truncated mantissas decoded with +½, so |Δv| ≤ ½·2^(E−136) per texel;
-    #   in the frame (exposure e) that is ≤ ½·e·step·255, in the bloom source (e/4) a quarter;
+    # Causes, in 8-bit steps (w = ½, G = 4^(1/2.2)):
+    # * RGBE8 storage: truncated mantissas decoded with +½, so |Δv| ≤ ½·2^(E−136) per texel,
+    #   carried through the display encoding f (`_gamma_error`), for the frame (e) and the bloom
+    #   source (e/4);
     # * the decode LUT texels rounded to 8 bits (≤ ½) and the texel entering n/255 (exact);
-    # * the bloom source through 5 passes (≤ 1.25 each), then ×4 (mul_x4_sat) and weight w;
+    # * the bloom source through 5 passes (≤ 1.25 each, an average: the largest source error
+    #   bounds its output error), then ×G, and c1 = G/2 stored as n/255 (≤ ½·2 steps);
     # * the lerp constant and rounding (≤ ½ + ½) and the metric (≤ ½).
     from retrogpu.io.hdr import float_to_rgbe
     sc = _scene()
     size = (sc.shape[1], sc.shape[0])
-    codes = np.asarray(float_to_rgbe(sc.astype(np.float64)), dtype=np.int64)
-    step = np.ldexp(1.0, int(codes[..., 3].max()) - 136)
+    v = sc.astype(np.float64)
+    codes = np.asarray(float_to_rgbe(v), dtype=np.int64)
+    step = np.ldexp(1.0, codes[..., 3:4] - 136)
     res = K.run(sc, size=size, exposures=(1.0, 0.25), variant="rgbe8", variants=False)
     ref = K.ideal(sc, size=size, exposures=(1.0, 0.25), variant="rgbe8")
     w = K.LERP
     for e in (1.0, 0.25):
-        frame = 0.5 * e * step * 255 + 0.5
-        bloom = K.HEADROOM * (0.5 * e / K.HEADROOM * step * 255 + 0.5 + PASS_BUDGET * len(SEQ))
+        frame = 255 * _gamma_error(e * v, 0.5 * e * step) + 0.5
+        src = 255 * _gamma_error(e / K.HEADROOM * v, 0.5 * e / K.HEADROOM * step).max() + 0.5
+        bloom = K.GAIN * (src + PASS_BUDGET * len(SEQ)) + 1.0
         bound = (1 - w) * frame + w * bloom + 0.5 + 0.5 + 0.5
-        err = metrics.display_error(res.display[e], ref.display[e])
-        assert err.max <= bound, (e, err, bound)
+        steps = metrics.display_steps(res.display[e], ref.display[e])
+        assert np.all(steps <= bound), (e, steps.max(), bound.min())
     assert res.passes == len(SEQ) + 7
 
 
