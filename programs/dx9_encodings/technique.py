@@ -91,7 +91,6 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=SIZE, executor="f
     img = scene_at(scene, (w, h))
     variants = {}
     passes = 0
-    fallbacks = ""
     for enc in encodings:
         fmt, prog, bpt = ENCODINGS[enc]
         tex = encode(img, enc)
@@ -103,12 +102,11 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=SIZE, executor="f
                             {0: c0, 1: (1.0 / DISPLAY_GAMMA, 1.0, 0.0, 0.0)}, label=f"{enc} exposure {e:g}")
             display[e] = np.asarray(out.values, dtype=np.float64)[:, :, :3]
         passes += host.passes
-        fallbacks = fallbacks or host.fallback_note()
         variants[enc] = TechniqueResult(display=display, hdr={"decoded": _decoded(tex, enc)},
                                         passes=host.passes, fetches_per_pixel=host.fetches_per_pixel,
                                         bytes_per_texel=bpt, profile=str(precision), name=f"{NAME}/{enc}")
     return TechniqueResult(display={}, passes=passes, profile=str(precision), name=NAME, variants=variants,
-                           notes="display: saturate(decoded * exposure)^(1/2.2); one row per encoding" + fallbacks)
+                           notes="display: saturate(decoded * exposure)^(1/2.2); one row per encoding")
 
 
 def _decoded(tex, enc):

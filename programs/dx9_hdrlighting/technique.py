@@ -188,7 +188,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=SIZE, executor="f
         display=display, hdr={"scene": scene_rt.values, "scaled": scaled.values}, passes=host.passes,
         fetches_per_pixel=host.fetches_per_pixel, bytes_per_texel=BYTES_PER_TEXEL, profile=str(precision),
         notes=(f"log-average {lum_avg:.5g}, adapted {l_ad:.5g} after {ADAPT_FRAMES * ADAPT_DT:g} s; "
-               "no star, no texture borders, blue shift off" + host.fallback_note()),
+               "no star, no texture borders, blue shift off"),
         name=NAME, extra={"log_average": lum_avg, "adapted": l_ad})
 
 

@@ -112,8 +112,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=SIZE, executor="f
     return TechniqueResult(
         display=display, hdr={"scene": buf.values, "glow": by.values}, passes=host.passes,
         fetches_per_pixel=host.fetches_per_pixel, bytes_per_texel=BYTES_PER_TEXEL, profile=str(precision),
-        notes="bright pass reconstructed (glow = max(Y - 1, 0) in alpha); shrink 4x per axis as the export"
-              + host.fallback_note(),
+        notes="bright pass reconstructed (glow = max(Y - 1, 0) in alpha); shrink 4x per axis as the export",
         name=NAME)
 
 

@@ -75,8 +75,6 @@ class Host:
         self.fetches = 0
         self.output_pixels = max(1, int(output_pixels))
         self.progress = progress
-        #: passes the fast executor refused and the reference executor drew (label: reason)
-        self.fallbacks: list[str] = []
 
     def draw(self, program, size, format: str, textures=None, samplers=None, constants=None,
              label: str = "pass"):
@@ -104,30 +102,12 @@ class Host:
         for reg, value in (constants or {}).items():
             dev.set_constant(reg, value)
         dev.clear((0.0, 0.0, 0.0, 0.0))
-        try:
-            dev.draw_quad(quad_positions(w, h), texcoords={0: QUAD_UV}, pretransformed=True)
-        except ValueError as exc:
-            # Quirk: the fast executor refuses some programs it cannot encode (e.g. a bundle of
-            # more than 16 constant loads); the reference executor gives the same bits.
-            if dev.executor != "fast" or "exceeds" not in str(exc):
-                raise
-            dev.executor = "reference"
-            try:
-                dev.draw_quad(quad_positions(w, h), texcoords={0: QUAD_UV}, pretransformed=True)
-            finally:
-                dev.executor = "fast"
-            self.fallbacks.append(f"{label}: {exc}")
+        dev.draw_quad(quad_positions(w, h), texcoords={0: QUAD_UV}, pretransformed=True)
         self.passes += 1
         self.fetches += count_texld(dev.prepared()) * w * h
         if self.progress is not None:
             self.progress(label)
         return target
-
-    def fallback_note(self) -> str:
-        """``""`` or a note naming how many passes the reference executor had to draw."""
-        if not self.fallbacks:
-            return ""
-        return f"; {len(self.fallbacks)} passes drawn by the reference executor (fast refused: {self.fallbacks[0]})"
 
     @property
     def fetches_per_pixel(self) -> float:
