@@ -302,7 +302,7 @@ def _texm_sequences(c, ins_list):
 
 
 def _declarations(c, ins_list):
-    declared, samplers = set(), {}
+    declared, samplers = {}, {}      # (kind, index) -> declared mask; sampler -> type
     for ins in ins_list:
         if ins.mnemonic != "dcl":
             continue
@@ -325,7 +325,7 @@ def _declarations(c, ins_list):
                 c.fail("dcl", f"_{ins.decl} declares samplers, not {d.name}", ins, f"dcl {d.name}")
             if d.sat or d.shift:
                 c.fail("instruction-modifier", "dcl takes only _pp and _centroid", ins)
-            declared.add((d.kind, d.index))
+            declared[(d.kind, d.index)] = d.mask
     return declared, samplers
 
 
@@ -583,6 +583,12 @@ def _reads(c, ins, written, declared, samplers):
             continue
         if v == T.V20 and s.kind in ("t", "v") and (s.kind, s.index) not in declared:
             c.fail("dcl", f"{s.name} is read without a dcl", s, f"dcl {s.name}")
+        if v == T.V20 and s.kind == "t":
+            mask = declared[("t", s.index)]
+            missing = "".join(ch for ch in read_channels(ins, k, c.src) if ch not in mask)
+            if missing:
+                c.fail("dcl", f"{s.name}.{missing} is read but dcl {s.name}.{mask} does not declare it",
+                       s, f"dcl {s.name} with every component read")
         tracked = s.kind == "r" or (s.kind == "t" and v < T.V14)
         if not tracked:
             continue

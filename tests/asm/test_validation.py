@@ -115,6 +115,8 @@ CASES = [
     ("dcl", "ps_2_0\ndcl t0\ntexld r0, t0, s0\nmov oC0, r0", 3, 15, "s0 is used without a dcl_2d", None),
     ("dcl", "ps_2_0\ndcl s0\nmov oC0, c0", 2, 1, "dcl s0 has no texture type", "dcl_2d, dcl_cube"),
     ("dcl", "ps_2_0\ndcl v0\ndcl v0\nmov oC0, v0", 3, 5, "v0 is declared twice", None),
+    ("dcl", "ps_2_0\ndcl t0.xy\ndcl_cube s0\ntexld r0, t0, s0\nmov oC0, r0", 4, 11,
+     "t0.z is read but dcl t0.xy does not declare it", None),
     ("operand-alias", "ps_2_0\ndcl v0\nmov r0, v0\nnrm r0, r0\nmov oC0, r0", 4, 9,
      "nrm's destination must differ from its sources", None),
     ("operand-alias", "ps_1_2\nmov r0, v0\ncmp r0, r0, v0, v1", 3, 9, "cmp's destination must differ", None),
@@ -150,6 +152,7 @@ LEGAL = [
     "ps_1_1\nmov r0.w, v1\n+mov r0.xyz, v0",                                             # alpha first
     "ps_1_4\ntexld r1, t1\nphase\ntexld r0, r1_dz.xyz\nmov r0, r0",
     "ps_1_1\nmov r0, v0\nmov r1.w, v1\ncnd r0, r0.a, v0, r1.a",
+    "ps_2_0\ndcl t0.xy\ndcl_2d s0\ntexld r0, t0, s0\nmov oC0, r0",                       # 2D reads .xy
 ]
 
 
