@@ -12,10 +12,11 @@ the map up with its normal:
 * ``ps_2_0`` (DX9): the map is A16B16G16R16F and ``ibl_ps20.psh`` applies exposure and gamma.
 
 The sphere (documented choice): only screen quads are modelled, so the sphere is a mesh of
-``cell``×``cell``-pixel quads (``CELLS_ACROSS`` = 8 across the diameter by default) whose four vertices carry the exact unit normals as texcoord0 (what a
-vertex shader would output); the device interpolates them across each quad's two triangles, as the
-hardware interpolates a tessellated sphere's normals. Cells with a corner outside the silhouette
-are not drawn. The ideal evaluates the same interpolated normals in float64.
+``cell``×``cell``-pixel quads (``CELLS_ACROSS`` = 8 across the diameter by default) whose four
+vertices carry the sphere's unit normals as texcoord0 (what a vertex shader would output); the
+device interpolates them across each quad's two triangles, as the hardware interpolates a
+tessellated sphere's normals. A quad is drawn when its centre is on the sphere (a corner beyond
+the silhouette gets the horizontal normal (x, y, 0)). The ideal evaluates the same interpolated normals in float64.
 """
 
 from __future__ import annotations
@@ -157,9 +158,10 @@ def sphere_cells(size, cell):
     cells = []
     for y0 in range(0, h - cell + 1, cell):
         for x0 in range(0, w - cell + 1, cell):
-            xs = np.array([x0, x0, x0 + cell, x0 + cell], float)
-            ys = np.array([y0, y0 + cell, y0, y0 + cell], float)
-            if np.all(((xs - cx) / r) ** 2 + ((cy - ys) / r) ** 2 <= 1.0):
+            # a quad is drawn when its centre is on the sphere; a corner beyond the silhouette
+            # gets the horizontal normal (x, y, 0)
+            mx, my = x0 + cell / 2.0, y0 + cell / 2.0
+            if ((mx - cx) / r) ** 2 + ((cy - my) / r) ** 2 <= 1.0:
                 cells.append((x0, y0))
     return cells, normal
 
