@@ -16,7 +16,8 @@ The sphere (documented choice): only screen quads are modelled, so the sphere is
 vertices carry the sphere's unit normals as texcoord0 (what a vertex shader would output); the
 device interpolates them across each quad's two triangles, as the hardware interpolates a
 tessellated sphere's normals. A quad is drawn when its centre is on the sphere (a corner beyond
-the silhouette gets the horizontal normal (x, y, 0)). The ideal evaluates the same interpolated normals in float64.
+the silhouette gets the horizontal normal (x, y, 0)). The ideal evaluates the same interpolated
+normals in float64.
 """
 
 from __future__ import annotations
