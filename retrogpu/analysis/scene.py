@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import importlib.resources
 from pathlib import Path
 
@@ -70,12 +71,30 @@ def scene_at(scene, size) -> np.ndarray:
     (each output texel the exact mean of its k×k block), else bilinear filtering of the nearest
     larger level (addressing WRAP in u, the lat-long seam, and CLAMP in v).
     """
-    from ..texture import SamplerState, Texture, sample
-
     a = np.asarray(scene, dtype=np.float32)
     if a.ndim != 3 or a.shape[2] < 3:
         raise Error(f"a scene must be H×W×3, got shape {a.shape}")
     w, h = int(size[0]), int(size[1])
+    # A technique's run and ideal (and every technique of a demo) ask for the same image: keep
+    # the last few, keyed by the scene's contents.
+    key = (hashlib.blake2b(np.ascontiguousarray(a[:, :, :3]).tobytes(), digest_size=16).digest(),
+           a.shape, w, h)
+    hit = _RESAMPLED.get(key)
+    if hit is None:
+        hit = _resample(a, w, h)
+        hit.setflags(write=False)
+        if len(_RESAMPLED) >= 4:
+            _RESAMPLED.pop(next(iter(_RESAMPLED)))
+        _RESAMPLED[key] = hit
+    return hit.copy()
+
+
+_RESAMPLED: dict = {}
+
+
+def _resample(a, w, h):
+    from ..texture import SamplerState, Texture, sample
+
     sh, sw = a.shape[:2]
     if (sw, sh) == (w, h):
         return np.ascontiguousarray(a[:, :, :3])
