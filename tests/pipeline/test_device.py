@@ -194,13 +194,13 @@ def test_slide13_two_pass_hilo_equals_hand_evaluation():
     b_codes = rng.integers(0, 65536, (6, n, n, 2)).astype(np.uint16)
     hilo_rg = rg.Texture.from_texels(rg_codes, format="G16R16", kind="cube")
     hilo_b = rg.Texture.from_texels(b_codes, format="G16R16", kind="cube")
-    # 256x256 LUT: red/blue follow u (column), green follows v (row)
+    # 256x256 LUT: red follows u (column); green and blue follow v (row): pass 2 has u = 0
     ramp = np.arange(256) / 255.0
     tone = ramp ** (1 / 2.2)
     lut_v = np.zeros((256, 256, 4))
     lut_v[..., 0] = tone[None, :]
-    lut_v[..., 2] = tone[None, :]
     lut_v[..., 1] = tone[:, None]
+    lut_v[..., 2] = tone[:, None]
     lut_v[..., 3] = 1.0
     lut = rg.Texture.from_array(lut_v, format="A8R8G8B8")
     lut_codes = lut.texels                               # (256, 256, 4) in A8R8G8B8 channel order r,g,b,a
@@ -227,6 +227,7 @@ def test_slide13_two_pass_hilo_equals_hand_evaluation():
         j = min(max(math.floor(v * 256), 0), 255)
         return int(lut_codes[j, i, ch])
 
+    blues = set()
     for y in range(h):
         for x in range(w):
             # interpolated direction at the pixel centre (D3D9: pretransformed -0.5 quad)
@@ -249,3 +250,5 @@ def test_slide13_two_pass_hilo_equals_hand_evaluation():
             assert got[y, x, 1] == lut_code(u1, v1, 1), (x, y)
             assert got[y, x, 2] == lut_code(u2, v2, 2), (x, y)
             assert got[y, x, 3] == 255
+            blues.add(int(got[y, x, 2]))
+    assert len(blues) > 20          # the blue pass really varies across the image
