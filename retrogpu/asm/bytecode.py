@@ -143,8 +143,10 @@ def decode(data, filename: str = "<shader>") -> ShaderSource:
         if sm2 and row.opcode != 0xFFFD and length != want:
             raise _err(f"{row.mnemonic}: length field says {length} tokens, the opcode has {want}",
                        filename, line, pos)
-        if not sm2 and length:
-            raise _err(f"{row.mnemonic}: the length field must be 0 before ps_2_0", filename, line, pos)
+        if not sm2 and length not in (0, want):
+            # Quirk: 1.x tokens normally carry no length; a correct one is tolerated and kept.
+            raise _err(f"{row.mnemonic}: length field says {length} tokens, the opcode has {want}",
+                       filename, line, pos)
         if tok & T.PREDICATED_BIT:
             raise _err("predicated instructions need ps_2_x", filename, line, pos)
         if tok & ~(0xFFFF | (0xFF << 16) | (0xF << 24) | T.PREDICATED_BIT | T.COISSUE_BIT) \
@@ -183,7 +185,7 @@ def decode(data, filename: str = "<shader>") -> ShaderSource:
                     srcs.append(_src(w, filename, line, pos + k))
         pos += want
         instructions.append(Instruction(row, dst, tuple(srcs), coissue, values, decl, decl_token,
-                                        line, start))
+                                        bool(length) and not sm2, line, start))
     return ShaderSource(version, tuple(instructions), filename)
 
 
@@ -226,7 +228,7 @@ def encode(source: ShaderSource) -> np.ndarray:
             for kind in row.operands:
                 params.append(_dst_token(ins.dst) if kind in "DK" else _src_token(next(it)))
         tok = row.opcode | row.control << T.CONTROL_SHIFT
-        if v >= T.V20 and row.opcode != 0xFFFD:
+        if (v >= T.V20 or ins.sized) and row.opcode != 0xFFFD:
             tok |= len(params) << T.LENGTH_SHIFT
         if ins.coissue:
             tok |= T.COISSUE_BIT

@@ -274,4 +274,4 @@ def _parse_instruction(text, version, filename, line, col):
     elif shift or sat or pp or centroid:
         raise _err(f"{name} takes no modifiers", filename, line, col, rule="instruction-modifier")
     return Instruction(row, dst, tuple(srcs), coissue, values, decl,
-                       T.PARAM_BIT if row.mnemonic == "dcl" else 0, line, col)
+                       T.PARAM_BIT if row.mnemonic == "dcl" else 0, line=line, col=col)

@@ -41,6 +41,7 @@ class Instruction:
     values: tuple[float, ...] = ()        # def: four float32 values
     decl: str = ""                        # dcl of s#: 2d | cube | volume
     decl_token: int = 0                   # dcl of v#/t#: the raw declaration token (usage bits)
+    sized: bool = field(default=False, compare=False)  # ps_1_x token carried a length (kept on write)
     line: int = field(default=0, compare=False)
     col: int = field(default=0, compare=False)
 

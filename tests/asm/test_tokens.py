@@ -305,3 +305,14 @@ def test_abs_modifier_decodes_but_is_rejected_by_ps_2_0_validation():
     negated = words[:6] + [0x9CE40000] + words[7:]             # modifier 12: -abs
     assert bytecode.decode(negated).to_text() == "ps_2_0\ndcl v0\nmov oC0, -v0_abs\n"
     assert bytecode.encode(bytecode.decode(negated)).tolist() == negated
+
+
+def test_ps_1_x_tokens_with_a_length_field_are_read_and_kept():
+    words, text = LISTINGS["slide13_ps_1_1"]
+    sized = [words[0], 0x01000042, 0xB00F0000, 0x02000047, 0xB00F0001, 0xB0E40000,
+             0x02000048, 0xB00F0002, 0xB0E40000, 0x02000001, 0x800F0000, 0xB0E40002, 0x0000FFFF]
+    p = retrogpu.shader(sized)
+    assert p.to_text() == text and p.to_bytecode().tolist() == sized
+    with pytest.raises(retrogpu.ShaderSyntaxError) as e:
+        retrogpu.shader(sized[:3] + [0x03000047] + sized[4:])
+    assert (e.value.line, e.value.col) == (3, 3) and "length field says 3" in e.value.message
