@@ -71,7 +71,8 @@ def exposure_tag(e: float) -> str:
 
 
 def write_outputs(result: TechniqueResult, out_dir, _folder=None, _stem=None) -> list[Path]:
-    """Write the display PNGs (one per exposure) and the HDR targets (.exr and .hdr).
+    """Write the display PNGs (one per exposure) and the HDR targets (.exr and .hdr), replacing
+    the files of an earlier run.
 
     Files go to ``out_dir/<name>/<name>[_<variant>]_e<exposure>.png`` and ``…_<target>.exr/.hdr``.
     """
@@ -83,12 +84,12 @@ def write_outputs(result: TechniqueResult, out_dir, _folder=None, _stem=None) ->
     written = []
     for e, img in result.display.items():
         p = folder / f"{stem}_{exposure_tag(e)}.png"
-        rio.write_image(p, img)
+        rio.write_image(p, img, overwrite=True)
         written.append(p)
     for name, img in result.hdr.items():
         for ext in (".exr", ".hdr"):
             p = folder / f"{stem}_{name}{ext}"
-            rio.write_image(p, img)
+            rio.write_image(p, img, overwrite=True)
             written.append(p)
     for label, v in result.variants.items():
         written += write_outputs(v, out_dir, folder, f"{stem}_{label}")

@@ -60,9 +60,11 @@ def test_bad_size_and_unknown_technique_are_errors(tmp_path, capsys):
     assert "no technique" in capsys.readouterr().err
 
 
-def test_demo_only_writes_summary(tmp_path, capsys):
+def test_demo_only_writes_summary_and_reruns_into_the_same_folder(tmp_path, capsys):
     rc = main(["demo", "--only", "dx9_encodings", "--size", "16x8", "-o", str(tmp_path)])
     assert rc == 0
+    capsys.readouterr()
+    assert main(["demo", "--only", "dx9_encodings", "--size", "16x8", "-o", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "dx9_encodings/RGBE8" in out
     assert (tmp_path / "summary.csv").is_file()
