@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given
 
 import retrogpu
+from retrogpu.ir.check import check_program
 from retrogpu.ir.ops import Op
 from retrogpu.ir.program import File
 from retrogpu.testing import programs
@@ -21,6 +22,7 @@ VERSIONS = [(1, 1), (1, 2), (1, 3), (1, 4), (2, 0)]
 def test_text_ir_bytecode_ir_text_is_identity(version, data):
     text = data.draw(programs(version, kill=True, transcendentals=True, dims=("2d", "cube", "volume")))
     p1 = retrogpu.shader(text)
+    check_program(p1)        # the IR's own structural rules hold for every lowering
     words = p1.to_bytecode()
     assert words.dtype == np.uint32 and words[0] == 0xFFFF0000 | version[0] << 8 | version[1]
     assert words[-1] == 0x0000FFFF

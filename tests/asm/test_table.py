@@ -12,6 +12,7 @@ import pytest
 import retrogpu
 from retrogpu.asm import tables as T
 from retrogpu.asm.bytecode import decode
+from retrogpu.ir.check import check_program
 
 # bodies: '@' marks the line of the instruction under test
 BODY_1X = {
@@ -106,6 +107,7 @@ def test_row_parses_at_min_and_max_version(row):
     for v in {row.min_version, row.max_version}:
         text, line = listing(row, v)
         program = retrogpu.shader(text)
+        check_program(program)
         ins = program.source.instructions[line - 2]
         assert ins.row is row
         assert [i for i in program.instrs if i.origin == line - 2] or row.kind in ("decl", "nop", "phase")
