@@ -450,6 +450,8 @@ def _srcmod(c, ins, k, s):
             bad, legal = "the matrix operand of a m*x* macro cannot be negated", "no modifier"
         elif name in ("texld", "texldp", "texldb") or s.kind in ("s",):
             bad, legal = f"{name} sources take no modifier", "no modifier"
+        elif ins.dst is not None and ins.dst.kind == "oC":
+            bad, legal = f"a write to {ins.dst.name} takes no source modifier", "mov oC#, r#"
     elif v == T.V14 and name in ("texld", "texcrd"):
         if base not in ("dz", "dw"):
             bad, legal = f"{shown} on a {name} source", "_dz (.xyz) or _dw (.xyw)"

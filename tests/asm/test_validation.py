@@ -74,6 +74,7 @@ CASES = [
     ("source-modifier", "ps_2_0\ndcl v0\nmov r0, v0_bias\nmov oC0, r0", 3, 9,
      "_bias is not a ps_2_0 source modifier", "negate only"),
     ("source-modifier", "ps_2_0\ndcl v0\nmov r0, v0_abs\nmov oC0, r0", 3, 9, "_abs needs ps_3_0", None),
+    ("source-modifier", "ps_2_0\ndcl v0\nmov oC0, -v0", 3, 10, "a write to oC0 takes no source modifier", None),
     ("source-modifier", "ps_1_1\ntex t0\ntexreg2ar t1, t0_bx2\nmov r0, t1", 3, 15,
      "_bx2 is not allowed on a texreg2ar source in ps_1_1", "texm*"),
     ("source-modifier", "ps_1_4\nmov r0, -c0", 2, 9, "constants take no source modifier", None),
