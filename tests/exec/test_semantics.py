@@ -298,3 +298,78 @@ def test_negated_zero_in_fixed_point_is_positive_zero(ex):
     assert not np.any(np.signbit(got))
     got = run_text("ps_2_0\ndef c0, 0, 0, 0, 0\nmov r1, c0\nmov r0, -r1\nmov oC0, r0\n", ex, profile="r300").outputs[0][0]
     assert np.all(np.signbit(got))      # FP24 keeps the sign of zero
+
+
+# -- texture-address instructions through listings (front end lowering + executor) ------------
+
+def _grid_texture(n=16):
+    """Texel (i, j) = (i/255, j/255, (i+j)/255, 1): every texel distinct, exact in A8R8G8B8."""
+    i = np.arange(n)
+    rgba = np.zeros((n, n, 4))
+    rgba[..., 0] = i[None, :] / 255
+    rgba[..., 1] = i[:, None] / 255
+    rgba[..., 2] = (i[None, :] + i[:, None]) / 255
+    rgba[..., 3] = 1.0
+    return rg.Texture.from_array(rgba, format="A8R8G8B8")
+
+
+def _run_tex(text, ex, tcs, textures, profile="refrast"):
+    from retrogpu.texture.sampler import SamplerState
+    prog = assign_formats(rg.shader(text), profile, textures)
+    inp = RunInputs(n=4, attributes={TC(k): np.tile(v, (4, 1)) for k, v in tcs.items()},
+                    textures=textures, samplers={s: SamplerState(filter="point") for s in textures})
+    return EXECUTORS[ex](prog, inp).outputs[0][0]
+
+
+def test_texcoord_clamps_and_sets_w(ex):
+    # texcoord t0 = (clamp01(u), clamp01(v), clamp01(w), 1)
+    got = _run_tex("ps_1_1\ntexcoord t0\nmov r0, t0\n", ex, {0: (1.5, -0.25, 0.5, 7.0)}, {})
+    assert list(got) == [1.0, 0.0, 0.5, 1.0]
+
+
+def test_texreg2ar_and_texreg2gb(ex):
+    # texreg2ar t1, t0 samples stage 1 at (t0.a, t0.r); texreg2gb at (t0.g, t0.b)
+    src = rg.Texture.from_array(np.tile([64 / 255, 128 / 255, 32 / 255, 192 / 255], (4, 4, 1)), format="A8R8G8B8")
+    tex = {0: src, 1: _grid_texture()}
+    for op, (s, t) in (("texreg2ar", (192, 64)), ("texreg2gb", (128, 32))):
+        got = _run_tex(f"ps_1_1\ntex t0\n{op} t1, t0\nmov r0, t1\n", ex, {0: (0.5, 0.5, 0, 1)}, tex)
+        i, j = math.floor(F(s, 255) * 16), math.floor(F(t, 255) * 16)
+        assert list(got) == [f32(i / 255), f32(j / 255), f32((i + j) / 255), 1.0]   # texel -> FP32 r#
+
+
+def test_texldp_divides_by_w_and_texld_does_not(ex):
+    tex = {0: _grid_texture()}
+    base = "ps_2_0\ndcl t0\ndcl_2d s0\n{} r0, t0, s0\nmov oC0, r0\n"
+    q = 4.0
+    got = _run_tex(base.format("texldp"), ex, {0: (0.5 * q, 0.25 * q, 0.0, q)}, tex)
+    assert list(got[:2]) == [f32(8 / 255), f32(4 / 255)]          # (0.5, 0.25) -> texel (8, 4)
+    got = _run_tex(base.format("texld"), ex, {0: (0.5 / q, 0.25, 0.0, q)}, tex)
+    assert list(got[:2]) == [f32(2 / 255), f32(4 / 255)]          # no divide: (0.125, 0.25) -> texel (2, 4)
+
+
+def test_texm3x2_dot_products_in_texaddr_precision(ex):
+    # nv20: the dots are FP32, not 9-bit. Find a HILO code whose u lands in another LUT texel
+    # when rounded to 9 bits first, and check the FP32 one is taken.
+    lut = _grid_texture(256)
+    for code in range(20000, 40000, 7):
+        hi = F(code, 65535)
+        u32 = F(float(np.float32(float(hi * F(3, 4)))))
+        u9 = F(round(u32 * 255), 255)
+        if math.floor(u32 * 256) != math.floor(u9 * 256):
+            break
+    hilo = rg.Texture.from_texels(np.tile(np.array([code, 0], dtype=np.uint16), (4, 4, 1)), format="G16R16")
+    got = _run_tex("ps_1_1\ntex t0\ntexm3x2pad t1, t0\ntexm3x2tex t2, t0\nmov r0, t2\n", ex,
+                   {0: (0.5, 0.5, 0, 1), 1: (0.75, 0, 0, 1), 2: (0, 0, 0, 1)}, {0: hilo, 2: lut}, profile="nv20")
+    assert got[0] == math.floor(u32 * 256) / 255
+
+
+def test_lrp_dp2add_cmp_listing(ex):
+    text = ("ps_2_0\ndef c0, 0.25, 0.5, 0.75, 1\ndef c1, 1, -1, 2, -2\ndef c2, 0.5, 0.5, 0.5, 0.5\n"
+            "mov r3, c2\nmov r4, c1\nlrp r0, c0, r4, r3\ndp2add r1, c0, r4, r3.x\ncmp r2, r4, c0, r3\n"
+            "mov r0.y, r1.x\nmov r0.z, r2.y\nmov oC0, r0\n")
+    got = run_text(text, ex).outputs[0][0]
+    a, b, c = F(1, 4), F(1), F(1, 2)
+    assert got[0] == float(a * b + (1 - a) * c)                         # lrp
+    assert got[1] == float(F(1, 4) * 1 + F(1, 2) * -1 + F(1, 2))         # dp2add
+    assert got[2] == 0.5                                                  # cmp: -1 < 0 -> src2
+    assert got[3] == float(F(1) * -2 + 0 * c)                            # lrp w: a = 1, b = -2
