@@ -196,7 +196,7 @@ SLOTS = {V11: (4, 8), V12: (4, 8), V13: (4, 8), V14: (6, 8), V20: (32, 64)}
 # Unverified: the runtime's own bound on listing length is not documented. No ps_1_1-ps_2_0
 # program holds more than ~200 instructions (96 slots + declarations); we refuse more than this
 # many so that every input, however long, is answered quickly.
-MAX_INSTRUCTIONS = 4096
+MAX_INSTRUCTIONS = 2048
 DEPENDENT_READ_LEVELS = 4       # ps_2_0: at most third-order dependent = 4 levels of reads [DOC]
 SAMPLERS_1X = {V11: 4, V12: 4, V13: 4, V14: 6}
 

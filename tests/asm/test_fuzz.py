@@ -85,7 +85,7 @@ def test_huge_inputs_fail_fast():
         try:
             retrogpu.shader(source)
         except retrogpu.ShaderSyntaxError as e:
-            assert e.rule == "listing-size" and e.line == 4098
+            assert e.rule == "listing-size" and e.line == 2050
         else:
             raise AssertionError("accepted")
         assert time.perf_counter() - start < 1.0
