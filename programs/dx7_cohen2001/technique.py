@@ -128,7 +128,10 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
     import retrogpu as rg
     from retrogpu.analysis.result import TechniqueResult
 
+    from retrogpu.analysis.scene import scene_at
     w, h = int(size[0]), int(size[1])
+    # the panorama at the output size (retrogpu.texture resampling), drawn 1:1 like the ideal
+    scene = scene_at(scene, (w, h))
     tex = [rg.Texture.from_array(p, format=PLANE_FORMAT) for p in planes(scene)]
     progs = {name: rg.shader(listing(name)) for name in ("plane0.rc", "planes.rc")}
     dev = rg.Device(w, h, precision=precision, executor=executor)
@@ -160,9 +163,10 @@ def ideal(scene, *, exposures=EXPOSURES, size=(256, 128)):
     from retrogpu.analysis.filters import bilinear, pixel_centres
     from retrogpu.analysis.result import TechniqueResult
 
+    from retrogpu.analysis.scene import scene_at
     w, h = int(size[0]), int(size[1])
     u, v = pixel_centres(w, h)
-    s = bilinear(np.asarray(scene, dtype=np.float64)[..., :3], u, v)
+    s = bilinear(np.asarray(scene_at(scene, (w, h)), dtype=np.float64)[..., :3], u, v)
     display = {float(e): np.clip(e * s, 0.0, 1.0) ** (1.0 / GAMMA) for e in exposures}
     return TechniqueResult(display=display, passes=0, profile="float64", name=NAME,
                            notes="exposed radiance, exact gamma")

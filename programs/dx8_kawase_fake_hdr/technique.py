@@ -193,9 +193,12 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
     import retrogpu as rg
     from retrogpu.analysis.result import TechniqueResult
 
+    from retrogpu.analysis.scene import scene_at
     ks = _check_passes(passes)
     fmt = target_format or "A8R8G8B8"
     w, h = int(size[0]), int(size[1])
+    # the scene at the output size (retrogpu.texture resampling), drawn 1:1 like the ideal
+    scene = scene_at(scene, (w, h))
     pos, uv = _full_quad(w, h)
     copy = rg.shader(listing("copy.psh"))
     final = rg.shader(listing("kawase_final.psh"))
@@ -261,8 +264,9 @@ def ideal(scene, *, exposures=EXPOSURES, size=(256, 128), passes=KAWASE_PASSES, 
     from retrogpu.analysis.filters import bilinear, pixel_centres
     from retrogpu.analysis.result import TechniqueResult
 
+    from retrogpu.analysis.scene import scene_at
     w, h = int(size[0]), int(size[1])
-    s = np.asarray(scene, dtype=np.float64)[..., :3]
+    s = np.asarray(scene_at(scene, (w, h)), dtype=np.float64)[..., :3]
     u, v = pixel_centres(w, h)
     display = {}
     for e in exposures:
