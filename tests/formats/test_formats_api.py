@@ -159,3 +159,14 @@ def test_formats_import_and_small_arrays_stay_numba_free():
             "formats.FP24.quantize(np.ones(100)); formats.UNORM8.encode(0.5); print('numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_docstring_examples():
+    import doctest
+
+    import retrogpu.formats.fixed
+    import retrogpu.formats.floating
+    import retrogpu.testing.formats
+    for mod in (retrogpu.formats.fixed, retrogpu.formats.floating, retrogpu.testing.formats):
+        result = doctest.testmod(mod)
+        assert result.failed == 0 and result.attempted > 0, mod.__name__
