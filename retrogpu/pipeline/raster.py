@@ -162,8 +162,15 @@ def rasterize_quad(grid: QuadGrid, positions, attributes: dict, *, pretransforme
         sel = plane == t
         if ws is None or not sel.any():
             continue
-        recip = sum(w[sel] * inv_w[k] for k, w in ws)
+        everything = bool(sel.all())
+        ks = [k for k, _ in ws]
+        wsel = [w if everything else w[sel] for _, w in ws]
+        recip = wsel[0] * inv_w[ks[0]] + wsel[1] * inv_w[ks[1]] + wsel[2] * inv_w[ks[2]]
         for name, vals in per_vertex.items():
-            num = sum(w[sel][:, None] * (vals[k] * inv_w[k]) for k, w in ws)
-            out[name][sel] = num / recip[:, None]
+            num = (wsel[0][:, None] * (vals[ks[0]] * inv_w[ks[0]]) + wsel[1][:, None] * (vals[ks[1]] * inv_w[ks[1]])
+                   + wsel[2][:, None] * (vals[ks[2]] * inv_w[ks[2]]))
+            if everything:
+                out[name] = num / recip[:, None]
+            else:
+                out[name][sel] = num / recip[:, None]
     return Raster(covered, out, grid)
