@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import DeviceError, ShaderValidationError
 from ..ir.ops import Op, SrcMod
 from ..ir.program import CHANNELS, File, Program, Reg
 from .common import RunInputs, RunResult, constant_table, sampler_for, texture_for
@@ -97,7 +98,8 @@ def encode(program: Program, inputs: RunInputs):
     for bundle in program.bundles:
         written_uniform = []
         if len(bundle) > MAX_BUNDLE:
-            raise ValueError(f"bundle of {len(bundle)} instructions exceeds {MAX_BUNDLE}")
+            raise ShaderValidationError(f"a bundle of {len(bundle)} instructions exceeds the fast executor's "
+                                        f"{MAX_BUNDLE}", file=program.filename, rule="bundle size")
         for j, ins in enumerate(bundle):
             row = code[k]
             row[C_OP] = OPCODE[ins.op]
@@ -124,7 +126,8 @@ def encode(program: Program, inputs: RunInputs):
                     row[base + 1 + c] = _IDX[s.swizzle[c]]
                 row[base + 5] = len(s.mods)
                 if len(s.mods) > 4:
-                    raise ValueError("more than 4 source modifiers")
+                    raise ShaderValidationError("more than 4 source modifiers on one source",
+                                                file=program.filename, rule="modifiers")
                 for mi, m in enumerate(s.mods):
                     row[base + 6 + mi] = MODCODE[m]
             if ins.op is Op.TEXLD:
@@ -264,7 +267,7 @@ def run(program: Program, inputs: RunInputs, exact: bool = False) -> RunResult:
     """Run an assigned program (same arguments and bits as `retrogpu.exec.reference.run`)."""
     n = inputs.n
     if n % 4:
-        raise ValueError("pixel count must be a multiple of 4 (quad order)")
+        raise DeviceError("pixel count must be a multiple of 4 (quad order)")
     e = encode(program, inputs)
     kern = _get_kernel()
     nout = len(e["out_slots"])
