@@ -2,10 +2,8 @@
 
 Nothing here is used to draw a technique's pixels: the emulated passes go through
 `retrogpu.Device`. These functions state what those passes approximate, exactly, in float64.
-
-Sampling convention (D3D9, spec pipeline-semantics §5.1-5.2): texel i of a W-texel axis has its
-centre at u = (i + 0.5)/W; bilinear filtering at u mixes texels floor(uW − 0.5) and the next,
-addressing CLAMP (clamp to edge).
+Fetches (`shift`, `bilinear`) use `retrogpu.texture`'s own sampler on float64 data (D3D9 texel
+centres at (i + 0.5)/W, addressing CLAMP), so ideal and emulation share one sampling rule.
 """
 
 from __future__ import annotations
@@ -60,13 +58,36 @@ def gaussian(x, y, rho: float) -> float:
     return g * math.exp(-(x * x + y * y) / (2.0 * rho * rho))
 
 
+def _sample64(img, u, v, filter):
+    """Sample a float64 H×W×C image (C ≤ 4) with `retrogpu.texture`'s sampler, in float64.
+
+    The image is handed to `retrogpu.texture.sampler.sample_arrays` as the flat data of a one-level
+    2-D texture (the layout of `Texture.packed`), so the ideal uses the emulator's own D3D9
+    addressing and filter arithmetic, without any storage format in between.
+    """
+    from ..texture.sampler import SamplerState, sample_arrays
+
+    a = np.asarray(img, dtype=np.float64)
+    h, w = a.shape[:2]
+    c = 1 if a.ndim == 2 else a.shape[2]
+    if c > 4:
+        raise Error(f"at most 4 channels can be sampled, got {c}")
+    rgba = np.zeros((h, w, 4))
+    rgba[:, :, :c] = a.reshape(h, w, c)
+    meta = np.array([0, 1, 1, 0, 0, w, h], dtype=np.int64)
+    row = SamplerState.make(address="clamp", filter=filter).row()
+    u, v = np.broadcast_arrays(np.asarray(u, dtype=np.float64), np.asarray(v, dtype=np.float64))
+    out = sample_arrays(rgba.reshape(-1), meta, row, np.stack([u.ravel(), v.ravel()], axis=1), 0.0)
+    out = out[:, :c].reshape(u.shape + (c,))
+    return out if a.ndim == 3 else out[..., 0]
+
+
 def shift(img, dy: int, dx: int) -> np.ndarray:
-    """out[y, x] = img[clamp(y + dy), clamp(x + dx)] (a point fetch at an integer texel offset)."""
+    """out[y, x] = img[clamp(y + dy), clamp(x + dx)]: a point fetch at an integer texel offset."""
     a = np.asarray(img)
     h, w = a.shape[:2]
-    ys = np.clip(np.arange(h) + dy, 0, h - 1)
-    xs = np.clip(np.arange(w) + dx, 0, w - 1)
-    return a[ys][:, xs]
+    u, v = pixel_centres(w, h)
+    return _sample64(a, u + dx / w, v + dy / h, "point")
 
 
 def bilinear(img, u, v) -> np.ndarray:
@@ -74,22 +95,7 @@ def bilinear(img, u, v) -> np.ndarray:
 
     ``u`` and ``v`` broadcast together; the result has their shape plus C.
     """
-    a = np.asarray(img, dtype=np.float64)
-    h, w = a.shape[:2]
-    fu = np.asarray(u, dtype=np.float64) * w - 0.5
-    fv = np.asarray(v, dtype=np.float64) * h - 0.5
-    i0 = np.floor(fu)
-    j0 = np.floor(fv)
-    al = (fu - i0)[..., None]
-    be = (fv - j0)[..., None]
-    i0 = i0.astype(np.int64)
-    j0 = j0.astype(np.int64)
-    i1 = np.clip(i0 + 1, 0, w - 1)
-    j1 = np.clip(j0 + 1, 0, h - 1)
-    i0 = np.clip(i0, 0, w - 1)
-    j0 = np.clip(j0, 0, h - 1)
-    return ((1 - al) * (1 - be) * a[j0, i0] + al * (1 - be) * a[j0, i1]
-            + (1 - al) * be * a[j1, i0] + al * be * a[j1, i1])
+    return _sample64(img, u, v, "linear")
 
 
 def pixel_centres(width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
