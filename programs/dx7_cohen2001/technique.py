@@ -99,15 +99,6 @@ def setup(exposure: float, n_planes: int) -> dict:
             "const1": c0 / PLANE_RATIO, "s": s, "s_prime": s / PLANE_RATIO}
 
 
-def _full_quad(w, h):
-    """A full-target quad in pretransformed screen space, shifted by −½ pixel so that pixel
-    centres sample texel centres (D3D9 "Directly Mapping Texels to Pixels"); strip order TL, BL,
-    TR, BR with texcoords 0..1 (t down)."""
-    x0, y0, x1, y1 = -0.5, -0.5, w - 0.5, h - 0.5
-    pos = [(x0, y0, 0.0, 1.0), (x0, y1, 0.0, 1.0), (x1, y0, 0.0, 1.0), (x1, y1, 0.0, 1.0)]
-    return pos, [(0.0, 0.0), (0.0, 1.0), (1.0, 0.0), (1.0, 1.0)]
-
-
 def _draw(dev, progs, tex, st, w, h, columns):
     """One primitive: bind the set-up of one exposure range and draw columns [x0, x1)."""
     dev.set_pixel_shader(progs[st["program"]])
@@ -116,10 +107,11 @@ def _draw(dev, progs, tex, st, w, h, columns):
         dev.set_sampler(unit, filter="linear", address="clamp")
     dev.set_constant(0, (st["const0"],) * 3 + (0.0,))
     dev.set_constant(1, (st["const1"],) * 3 + (0.0,))
+    # columns [x0, x1) as a pretransformed quad, shifted by −½ pixel like
+    # retrogpu.analysis.host.quad_positions so that pixel centres sample texel centres
     x0, x1 = columns
-    pos, _ = _full_quad(w, h)
-    pos = [(x0 - 0.5 if p[0] < 0 else x1 - 0.5,) + p[1:] for p in pos]
-    uv = [(x0 / w, 0.0), (x0 / w, 1.0), (x1 / w, 0.0), (x1 / w, 1.0)]
+    pos = [(x - 0.5, y - 0.5, 0.5, 1.0) for x, y in ((x0, 0), (x1, 0), (x0, h), (x1, h))]
+    uv = [(x0 / w, 0.0), (x1 / w, 0.0), (x0 / w, 1.0), (x1 / w, 1.0)]
     dev.draw_quad(positions=pos, pretransformed=True, texcoords={u: uv for u in range(len(st["planes"]))})
 
 

@@ -44,8 +44,8 @@ BIAS = 0.0
 # Face layout of the output: (column, row) of each face 0..5 (+X -X +Y -Y +Z -Z).
 _CELL = ((0, 0), (1, 0), (2, 0), (0, 1), (1, 1), (2, 1))
 
-# direction = ma + sc·(2s − 1) + tc·(2t − 1) per face (inverse of the ARB_texture_cube_map table,
-# the same table as retrogpu.texture.cube).
+# direction = ma + sc·(2s − 1) + tc·(2t − 1) per face (inverse of the ARB_texture_cube_map table;
+# retrogpu.texture.cube keeps the same table private): used for the quads' corner directions.
 _MA = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
 _SC = np.array([[0, 0, -1], [0, 0, 1], [1, 0, 0], [1, 0, 0], [1, 0, 0], [-1, 0, 0]], float)
 _TC = np.array([[0, -1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1], [0, -1, 0], [0, -1, 0]], float)
@@ -99,16 +99,16 @@ def face_quad(face: int, size) -> list:
 
 
 def view_directions(size) -> tuple:
-    """(directions H×W×3, mask H×W) of the pixel centres of the face layout (float64)."""
+    """(directions H×W×3, mask H×W) of the pixel centres of the face layout (float64): the texel
+    centres of an f×f cube face (`retrogpu.texture.cube.face_directions`)."""
+    from retrogpu.texture.cube import face_directions
     w, h = int(size[0]), int(size[1])
     f = face_size(size)
     d = np.zeros((h, w, 3))
     mask = np.zeros((h, w), bool)
-    c = (np.arange(f) + 0.5) / f * 2.0 - 1.0
+    dirs = face_directions(f)
     for face, (col, row) in enumerate(_CELL):
-        sc = c[None, :, None]
-        tc = c[:, None, None]
-        d[row * f:(row + 1) * f, col * f:(col + 1) * f] = _MA[face] + sc * _SC[face] + tc * _TC[face]
+        d[row * f:(row + 1) * f, col * f:(col + 1) * f] = dirs[face]
         mask[row * f:(row + 1) * f, col * f:(col + 1) * f] = True
     return d, mask
 

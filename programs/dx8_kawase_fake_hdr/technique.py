@@ -86,17 +86,16 @@ def _check_passes(ks):
 
 
 def _full_quad(w, h):
-    """A full-target quad in pretransformed screen space, shifted by −½ pixel so that pixel
-    centres sample texel centres (D3D9 "Directly Mapping Texels to Pixels"); strip order TL, BL,
-    TR, BR with texcoords 0..1 (t down)."""
-    x0, y0, x1, y1 = -0.5, -0.5, w - 0.5, h - 0.5
-    pos = [(x0, y0, 0.0, 1.0), (x0, y1, 0.0, 1.0), (x1, y0, 0.0, 1.0), (x1, y1, 0.0, 1.0)]
-    return pos, [(0.0, 0.0), (0.0, 1.0), (1.0, 0.0), (1.0, 1.0)]
+    """The full-target quad of `retrogpu.analysis.host` (pretransformed, shifted by −½ pixel so that
+    pixel centres sample texel centres) and its texcoords 0..1."""
+    from retrogpu.analysis.host import QUAD_UV, quad_positions
+    return quad_positions(w, h), QUAD_UV
 
 
 def _texture_of(dev, fmt):
-    import retrogpu as rg
-    return rg.Texture.from_array(np.asarray(dev.target.values, dtype=np.float32)[..., :4], format=fmt)
+    """The render target's stored codes as a texture (the ping-pong read of the next pass)."""
+    from retrogpu.analysis.host import texture_of
+    return texture_of(dev.target)
 
 
 def blur_passes(dev, source, ks, *, target_format):
