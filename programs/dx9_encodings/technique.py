@@ -70,7 +70,10 @@ def encode(scene_rgb, encoding):
         # e = ceil(log2(m)) exactly: frexp gives m = f·2^k, f in [0.5, 1); m = 2^(k−1) when f = 0.5
         f, k = np.frexp(np.where(m > 0, m, 1.0))
         e = np.where(f == 0.5, k - 1, k)
+        # Pixels below the smallest exponent (2^-128) store as black, like Radiance's ≤ 1e-32 rule.
+        m = np.where(e < -RGBE_BIAS, 0.0, m)
         e = np.where(m > 0, e, -RGBE_BIAS)
+        x = np.where((m > 0)[:, :, None], x, 0.0)
         mant = np.ldexp(x, -e[:, :, None])                 # exact: a power-of-two scaling
         rgb = _truncating(8).encode(mant)
         a = (e + RGBE_BIAS).astype(np.int64)
