@@ -78,3 +78,15 @@ def test_runs_under_the_other_dx9_profiles(profile, studio_64x32):
         for r in rows:
             assert r.profile == profile
             assert metrics.compare(r, ide).max <= 10.0
+
+
+def test_dx_rgbe8_stores_one_as_255_255_255_128_and_rgb16_clips_at_100():
+    # spec §7.2: "The DX RGBE8 variant stores (255, 255, 255, 128) and decodes to exactly 1.0";
+    # §12 item 6: RGB16 is a hard clip above RGB16_MAX = 100.
+    from retrogpu.analysis import registry
+    t = registry.load(NAME)
+    one = np.ones((1, 1, 3), dtype=np.float32)
+    assert t.encode(one, "RGBE8").texels.reshape(-1).tolist() == [255, 255, 255, 128]
+    assert t.encode(one * 250, "RGB16").texels.reshape(-1)[:3].tolist() == [65535] * 3
+    res = t.run(np.ones((4, 8, 3), dtype=np.float32), size=(8, 4), exposures=(1.0,), encodings=("RGBE8",))
+    assert np.all(res.variants["RGBE8"].display[1.0] == 1.0)      # 2^(128 − 128)·255/255 = 1
