@@ -55,7 +55,15 @@ def run(args) -> int:
     rows, refused, points = [], [], []
     for name in args.only or registry.names():
         module = registry.load(name)
+        warm = False
         for prof in profiles:
+            if not warm:
+                # One untimed run first: kernel loading and scene resampling are not the profile's cost.
+                try:
+                    runner.run_one(module, scene, precision=prof, size=size)
+                    warm = True
+                except ProfileError:
+                    pass
             try:
                 _res, _ide, new = runner.run_one(module, scene, precision=prof, size=size)
             except ProfileError as exc:
