@@ -14,7 +14,8 @@ a = e^(1/γ) (an 8-bit display of gamma 2.2). For an exposure whose window top 1
 (the "sum with clamped-plane correction": below t = F^(k−1) the coarse term is zero, above it the
 fine plane is saturated). F = 4 is chosen so that s fits one ×4 output scale of a general
 combiner; ``planes.rc`` uses both of the GeForce2's two general stages. The range k = 0
-(e ≥ 1) uses ``plane0.rc`` (d = clamp(a·T_0), a ≤ 4).
+(e ≥ 1) uses ``plane0.rc`` (d = clamp(a·T_0), a ≤ 4). The same recombination also runs as
+D3D7 texture-stage states (`_stages_d3d7`), which DX7 hardware without NV combiners exposes.
 """
 
 from __future__ import annotations
@@ -99,24 +100,79 @@ def setup(exposure: float, n_planes: int) -> dict:
             "const1": c0 / PLANE_RATIO, "s": s, "s_prime": s / PLANE_RATIO}
 
 
-def _draw(dev, progs, tex, st, w, h, columns):
+def _stages_d3d7(dev, tex, st):
+    """The same recombination as D3D7 texture-stage states (the demo needed DirectX 7), with
+    D3DRS_TEXTUREFACTOR = const0 = s/4 = s' and the saturation between stages doing the clamp:
+
+    stage 0  MODULATE4X   TEXTURE (T_k)      × TFACTOR     -> s·T_k
+    stage 1  SUBTRACT     CURRENT            − TFACTOR     -> sat(s·T_k − s/4) = s·max(0, T_k − ¼)
+    stage 2  MULTIPLYADD  CURRENT + TEXTURE (T_(k−1)) × TFACTOR
+    """
+    dev.set_pixel_shader(None)
+    dev.set_render_state(texture_factor=(st["const0"],) * 3 + (1.0,))
+    fine, coarse = (st["planes"][0], st["planes"][0]) if st["k"] == 0 else st["planes"]
+    _bind(dev, 0, tex[coarse])
+    dev.set_texture_stage(0, colorop="MODULATE4X", colorarg1="TEXTURE", colorarg2="TFACTOR",
+                          alphaop="SELECTARG1", alphaarg1="TFACTOR")
+    if st["k"] == 0:
+        dev.set_texture_stage(1, colorop="DISABLE", alphaop="DISABLE")
+        dev.set_texture_stage(2, colorop="DISABLE", alphaop="DISABLE")
+        return 1
+    dev.set_texture_stage(1, colorop="SUBTRACT", colorarg1="CURRENT", colorarg2="TFACTOR",
+                          alphaop="SELECTARG1", alphaarg1="CURRENT")
+    _bind(dev, 2, tex[fine])
+    dev.set_texture_stage(2, colorop="MULTIPLYADD", colorarg0="CURRENT", colorarg1="TEXTURE",
+                          colorarg2="TFACTOR", alphaop="SELECTARG1", alphaarg1="CURRENT")
+    return 3
+
+
+def _draw(dev, progs, tex, st, w, h, columns, api="rc"):
     """One primitive: bind the set-up of one exposure range and draw columns [x0, x1)."""
-    dev.set_pixel_shader(progs[st["program"]])
-    for unit, k in enumerate(st["planes"]):
-        _bind(dev, unit, tex[k])
+    if api == "d3d7":
+        nstage = _stages_d3d7(dev, tex, st)
+        units = (0, 2)[:1 if nstage == 1 else 2]
+    else:
+        dev.set_pixel_shader(progs[st["program"]])
+        for unit, k in enumerate(st["planes"]):
+            _bind(dev, unit, tex[k])
+        dev.set_constant(0, (st["const0"],) * 3 + (0.0,))
+        dev.set_constant(1, (st["const1"],) * 3 + (0.0,))
+        units = tuple(range(len(st["planes"])))
+    for unit in units:
         dev.set_sampler(unit, filter="linear", address="clamp")
-    dev.set_constant(0, (st["const0"],) * 3 + (0.0,))
-    dev.set_constant(1, (st["const1"],) * 3 + (0.0,))
     # columns [x0, x1) as a pretransformed quad, shifted by −½ pixel like
     # retrogpu.analysis.host.quad_positions so that pixel centres sample texel centres
     x0, x1 = columns
     pos = [(x - 0.5, y - 0.5, 0.5, 1.0) for x, y in ((x0, 0), (x1, 0), (x0, h), (x1, h))]
     uv = [(x0 / w, 0.0), (x1 / w, 0.0), (x0 / w, 1.0), (x1 / w, 1.0)]
-    dev.draw_quad(positions=pos, pretransformed=True, texcoords={u: uv for u in range(len(st["planes"]))})
+    dev.draw_quad(positions=pos, pretransformed=True, texcoords={u: uv for u in units})
 
 
-def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), executor="fast"):
-    """Show the panorama at each exposure; each exposure is one primitive with its own set-up."""
+def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), executor="fast",
+        api="rc", twin=True):
+    """Show the panorama at each exposure; each exposure is one primitive with its own set-up.
+
+    ``api="rc"`` draws with the ``!!RC1.0`` listings, ``"d3d7"`` with D3D7 texture-stage states.
+    With ``twin=True`` the other one also runs and both come back as ``variants`` (``rc``,
+    ``d3d7``); a profile that cannot run one leaves it out and says so in ``notes``.
+    """
+    if twin:
+        import retrogpu as rg
+        from dataclasses import replace
+        kw = dict(precision=precision, exposures=exposures, size=size, executor=executor, twin=False)
+        got, refused = {}, []
+        for a in (api, "d3d7" if api == "rc" else "rc"):
+            try:
+                got[a] = run(scene, api=a, **kw)
+            except rg.ProfileError as exc:
+                refused.append((a, exc))
+        if not got:
+            raise refused[0][1]
+        main = next(iter(got.values()))
+        main = replace(main, variants={a: replace(r, variants={}) for a, r in got.items()})
+        for a, exc in refused:
+            main.notes += f"; {a} not run: {exc}"
+        return main
     import retrogpu as rg
     from retrogpu.analysis.result import TechniqueResult
 
@@ -131,7 +187,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
     for e in exposures:
         st = setup(e, len(tex))
         dev.clear((0.0, 0.0, 0.0, 1.0))
-        _draw(dev, progs, tex, st, w, h, (0, w))
+        _draw(dev, progs, tex, st, w, h, (0, w), api)
         display[float(e)] = np.asarray(dev.target.values, dtype=np.float64)[..., :3].copy()
         setups[float(e)] = st
     # Slide 9: "exposure can only be changed on a per-primitive basis": one frame, one vertical
@@ -139,13 +195,13 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
     dev.clear((0.0, 0.0, 0.0, 1.0))
     n = len(exposures)
     for i, e in enumerate(exposures):
-        _draw(dev, progs, tex, setups[float(e)], w, h, (i * w // n, (i + 1) * w // n))
+        _draw(dev, progs, tex, setups[float(e)], w, h, (i * w // n, (i + 1) * w // n), api)
     hdr = {"strips": np.asarray(dev.target.values, dtype=np.float32).copy()} if n else {}
     return TechniqueResult(
         display=display, hdr=hdr, passes=len(exposures), fetches_per_pixel=2.0,
         bytes_per_texel=4.0 * len(tex), profile=str(precision),
         notes=(f"RECONSTRUCTION: {len(tex)} clamped gamma-{GAMMA} planes, ratio {PLANE_RATIO}; "
-               "two resident per exposure"),
+               f"two resident per exposure; {api}"),
         name=NAME, extra={"setups": setups, "planes": len(tex)})
 
 

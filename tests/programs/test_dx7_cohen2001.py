@@ -124,9 +124,25 @@ def test_runs_under_other_combiner_profiles(scene, profile):
 
 
 @pytest.mark.parametrize("profile", ["r300", "r200"])
-def test_profiles_without_register_combiners_refuse(scene, profile):
+def test_profiles_without_register_combiners_refuse_rc(scene, profile):
+    size = (scene.shape[1], scene.shape[0])
     with pytest.raises(rg.ProfileError):
-        C.run(scene, size=(scene.shape[1], scene.shape[0]), exposures=(0.25,), precision=profile)
+        C.run(scene, size=size, exposures=(0.25,), precision=profile, api="rc", twin=False)
+    # ... and run the D3D7 texture-stage form, saying why the combiner form is missing
+    res = C.run(scene, size=size, exposures=(0.25,), precision=profile)
+    assert list(res.variants) == ["d3d7"] and "rc not run" in res.notes
+    ref = C.ideal(scene, size=size, exposures=(0.25,))
+    assert metrics.display_error(res.display[0.25], ref.display[0.25]).max <= _budget(res.extra["setups"][0.25])
+
+
+def test_d3d7_stage_form_matches_ideal_within_the_same_budget(results):
+    # One constant (TFACTOR = s/4) instead of two, and the saturation between stages is the
+    # clamped-plane correction: the combiner budget covers it.
+    res, ref = results
+    d3d7 = res.variants["d3d7"]
+    for e in C.EXPOSURES:
+        err = metrics.display_error(d3d7.display[e], ref.display[e])
+        assert err.max <= _budget(d3d7.extra["setups"][e]), (e, err)
 
 
 def test_one_frame_changes_exposure_per_primitive(results):
