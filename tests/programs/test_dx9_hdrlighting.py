@@ -1,13 +1,12 @@
 """DX9 SDK HDRLighting: against its float64 ideal; adaptation half-life, bloom gain and the 5×5
 centre weight reproduced through the emulated passes (spec hdr-techniques.md §4.1, §12 item 5)."""
 
-import math
 
 import numpy as np
 import pytest
 
 from retrogpu import Texture
-from retrogpu.analysis import filters, metrics, tonemap
+from retrogpu.analysis import metrics, tonemap
 from retrogpu.analysis.host import Host
 from retrogpu.errors import ProfileError
 
