@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import example, given, strategies as st
 
 import retrogpu as rg
 from retrogpu.analysis import metrics
@@ -156,3 +157,22 @@ def test_one_frame_changes_exposure_per_primitive(results):
         x0, x1 = i * w // n, (i + 1) * w // n
         d = np.abs(frame[:, x0:x1] - res.display[e][:, x0:x1]) * 255
         assert d.max() <= 1.0 + 1e-9 and np.mean(d == 0) > 0.95
+
+
+@given(st.floats(min_value=2.0 ** -24, max_value=1.0, allow_nan=False))
+@example(1.0)                                            # the finest plane alone, a = 1
+@example(float(C.PLANE_RATIO) ** (-C.GAMMA))             # window top exactly 4: plane 1, s = 4
+@example(float(C.PLANE_RATIO) ** (-2 * C.GAMMA))         # window top exactly 16: plane 2, s = 4
+@example(float(C.PLANE_RATIO) ** (-C.GAMMA) * (1 + 2 ** -40))
+def test_setup_window_property(e):
+    # For every exposure the set-up keeps the window top inside the coarse plane and the scale
+    # within one ×4 output scale: 1 < s ≤ 4 (or a ≤ 4 on the finest plane), constants in [0, 1].
+    st_ = C.setup(e, 16)
+    a = e ** (1 / C.GAMMA)
+    assert 0.0 <= st_["const0"] <= 1.0 and 0.0 <= st_["const1"] <= 1.0
+    if st_["k"] == 0:
+        assert 1.0 / a <= 1.0 + 1e-12
+    else:
+        k = st_["k"]
+        assert C.PLANE_RATIO ** (k - 1) < (1.0 / a) * (1 + 1e-12) and 1.0 / a <= C.PLANE_RATIO ** k * (1 + 1e-12)
+        assert 1.0 - 1e-12 < st_["s"] <= C.MAX_SCALE * (1 + 1e-12)
