@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import example, given, strategies as st
 
 import retrogpu as rg
 from retrogpu.analysis import metrics
@@ -69,11 +70,14 @@ def test_matches_ideal_within_the_storage_budget(scene, emulated):
     assert 0.05 < img.mean() < 0.95 and img.max() == 1.0
 
 
-def test_exposure_texcoord_is_a_gamma_space_multiply():
-    # e·v = v_max·e·h^γ, so E·h = (e·v)^(1/γ) exactly (spec §2 reconstruction).
-    v_max, v, e = 100.0, 3.7, 0.0625
-    h = (v / v_max) ** (1 / T.GAMMA_ENCODE)
-    assert T.texcoord_exposure(e, v_max) * h == pytest.approx((e * v) ** (1 / 2.2), rel=1e-12)
+@given(v=st.floats(1e-6, 1.0), v_max=st.floats(1e-3, 1e5), e=st.floats(2.0 ** -20, 4.0))
+@example(v=1.0, v_max=65504.0, e=0.015625)               # the brightest texel, the darkest exposure
+@example(v=1e-6, v_max=1e-3, e=4.0)
+def test_exposure_texcoord_is_a_gamma_space_multiply(v, v_max, e):
+    # e·v = v_max·e·h^γ, so E·h = (e·v)^(1/γ) (spec §2 reconstruction); v is given as v/v_max.
+    rgp, _ = T.hilo_planes(np.full((6, 1, 1, 3), v * v_max), v_max)
+    h = rgp[0, 0, 0, 0]
+    assert T.texcoord_exposure(e, v_max) * h == pytest.approx((e * v * v_max) ** (1 / 2.2), rel=1e-12)
 
 
 def test_ts_rc_twin_gives_identical_pixels(scene, emulated):
