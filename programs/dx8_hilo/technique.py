@@ -187,7 +187,7 @@ def draw(dev, program, cube_rg, cube_b, lut, exposure, v_max, size, cube_filter=
 
 
 def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), executor="fast",
-        listing_kind="psh", cube_size=None, cube_filter="linear", twin=True):
+        listing_kind="psh", cube_size=None, cube_filter="linear", twin=True, progress=None):
     """Render the face views of ``scene`` at each exposure through the emulated device.
 
     Parameters
@@ -203,6 +203,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
     cube_filter : filter of the HILO cube maps (``"linear"`` as the talk says, or ``"point"``).
     twin : also run the other listing and return both as ``variants`` (``"ps_1_1"``, ``"ts_rc"``);
         a profile that cannot run one of them leaves it out and says so in ``notes``.
+    progress : callable(str) or None, told after each exposure.
     """
     import retrogpu as rg
     from retrogpu.analysis.result import TechniqueResult
@@ -224,6 +225,8 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
         draw(dev, program, cube_rg, cube_b, lut, e, v_max, size, cube_filter)
         img = np.asarray(dev.target.values, dtype=np.float64)
         display[float(e)] = img[..., :3].copy()
+        if progress is not None:
+            progress(f"{listing_kind} exposure {e:g}: 2 passes x 6 faces")
     result = TechniqueResult(
         display=display, hdr=hdr, passes=2 * 6, fetches_per_pixel=2 * 2.0,
         bytes_per_texel=2 * 4.0, profile=str(getattr(dev, "profile_name", precision)),
@@ -239,7 +242,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
     try:
         result.variants[label[other]] = run(scene, precision=precision, exposures=exposures, size=size,
                                             executor=executor, listing_kind=other, cube_size=cube_size,
-                                            cube_filter=cube_filter, twin=False)
+                                            cube_filter=cube_filter, twin=False, progress=progress)
     except rg.ProfileError as exc:
         result.notes += f"; {label[other]} not run: {exc}"
     return result

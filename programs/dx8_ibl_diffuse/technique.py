@@ -207,11 +207,12 @@ def _draw_sphere(dev, size, cell, texcoords):
 # ---------------------------------------------------------------- run and ideal
 
 def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(64, 64), executor="fast",
-        shader="ps_1_1", irradiance="brute", cell=None):
+        shader="ps_1_1", irradiance="brute", cell=None, progress=None):
     """Draw the lit sphere at each exposure through the emulated device.
 
     ``shader="ps_1_1"`` (HILO storage, default, profile nv20) or ``"ps_2_0"`` (FP16 cube map;
-    needs a DX9 profile such as r300 or nv30). ``irradiance="brute"`` or ``"sh"``.
+    needs a DX9 profile such as r300 or nv30). ``irradiance="brute"`` or ``"sh"``. ``progress``
+    (callable(str) or None) is told after each exposure.
     """
     import retrogpu as rg
     from retrogpu.analysis.result import TechniqueResult
@@ -245,6 +246,8 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(64, 64), executo
                 ncell = _draw_sphere(dev, size, cell, {1: tc1, 2: tc2})
             dev.set_render_state(color_write_enable="rgba")
             display[float(e)] = np.asarray(dev.target.values, dtype=np.float64)[..., :3].copy()
+            if progress is not None:
+                progress(f"exposure {e:g}: 2 passes of {ncell} quads")
     elif shader == "ps_2_0":
         rgba = np.concatenate([irr, np.ones(irr.shape[:-1] + (1,))], axis=-1)
         cube = rg.Texture.from_array(rgba, format=FLOAT_FORMAT, kind="cube")
@@ -258,6 +261,8 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(64, 64), executo
             dev.clear((0.0, 0.0, 0.0, 1.0))
             ncell = _draw_sphere(dev, size, cell, {})
             display[float(e)] = np.asarray(dev.target.values, dtype=np.float64)[..., :3].copy()
+            if progress is not None:
+                progress(f"exposure {e:g}: {ncell} quads")
     else:
         raise rg.Error(f"shader must be 'ps_1_1' or 'ps_2_0', got {shader!r}")
     ncell = len(sphere_cells(size, cell)[0])

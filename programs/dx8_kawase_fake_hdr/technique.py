@@ -174,17 +174,20 @@ def _decode_rgbe(dev, chans, exposure, pos, uv, fmt):
 
 
 def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), executor="fast",
-        passes=KAWASE_PASSES, lerp=LERP, target_format=None, variant="rgba8", variants=True):
+        passes=KAWASE_PASSES, lerp=LERP, target_format=None, variant="rgba8", variants=True,
+        progress=None):
     """Fake HDR of ``scene`` at each exposure through the emulated device.
 
     ``target_format`` defaults to ``A8R8G8B8`` (the DX8 path); ``A32B32G32R32F`` under a DX9
     profile gives the FP32 reference path. ``variant`` is ``"rgba8"`` or ``"rgbe8"``; with
     ``variants=True`` both are run and returned as ``variants`` (the parent shows ``variant``).
+    ``progress`` (callable(str) or None) is told after each exposure.
     """
     if variants:
         from dataclasses import replace
         kw = dict(precision=precision, exposures=exposures, size=size, executor=executor,
-                  passes=passes, lerp=lerp, target_format=target_format, variants=False)
+                  passes=passes, lerp=lerp, target_format=target_format, variants=False,
+                  progress=progress)
         main = run(scene, variant=variant, **kw)
         other = "rgbe8" if variant == "rgba8" else "rgba8"
         main.variants = {variant: replace(main, variants={}), other: run(scene, variant=other, **kw)}
@@ -232,6 +235,8 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
         display[float(e)] = np.clip(img[..., :3], 0.0, 1.0)
         bv = np.asarray(blurred.values, dtype=np.float32)
         hdr[f"bloom_{e:g}"] = bv[0] if bv.ndim == 4 else bv
+        if progress is not None:
+            progress(f"{variant} exposure {e:g}")
     npass = len(ks) + 2 if variant == "rgba8" else len(ks) + 7
     return TechniqueResult(
         display=display, hdr=hdr, passes=npass,
