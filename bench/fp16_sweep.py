@@ -25,6 +25,8 @@ from numba import njit, prange
 
 from retrogpu.formats import FP16
 from retrogpu.formats import kernels
+from retrogpu.formats.base import (ROW_DENORMALS, ROW_EMAX, ROW_EMIN, ROW_MAN_BITS, ROW_MAX_VALUE, ROW_MIN_NORMAL,
+                                   ROW_OVERFLOW, ROW_ROUNDING)
 
 CHUNK = 2**24
 
@@ -41,8 +43,9 @@ def _count_mismatch(a, b):
 @njit(cache=True)
 def _generic_fp16(buf, row):
     # The generic float loop of quantize_inplace, bypassing its q16 dispatch.
-    kernels._loop_float(buf, np.int64(row[2]), np.int64(row[3]), np.int64(row[4]), np.int64(row[1]),
-                        row[5] != 0.0, row[6] != 0.0, row[7], row[8])
+    kernels._loop_float(buf, np.int64(row[ROW_MAN_BITS]), np.int64(row[ROW_EMIN]), np.int64(row[ROW_EMAX]),
+                        np.int64(row[ROW_ROUNDING]), row[ROW_DENORMALS] != 0.0, row[ROW_OVERFLOW] != 0.0,
+                        row[ROW_MAX_VALUE], row[ROW_MIN_NORMAL])
 
 
 def main(argv=None) -> int:
