@@ -373,3 +373,70 @@ def test_lrp_dp2add_cmp_listing(ex):
     assert got[1] == float(F(1, 4) * 1 + F(1, 2) * -1 + F(1, 2))         # dp2add
     assert got[2] == 0.5                                                  # cmp: -1 < 0 -> src2
     assert got[3] == float(F(1) * -2 + 0 * c)                            # lrp w: a = 1, b = -2
+
+
+def _state_inputs(tcs, textures, bump=None, lum=None):
+    from retrogpu.ir.program import STATE_BUMPENV, STATE_BUMPLUM
+    from retrogpu.texture.sampler import SamplerState
+    state = np.zeros((25, 4))
+    for stage, m in (bump or {}).items():
+        state[STATE_BUMPENV + stage] = m
+    for stage, m in (lum or {}).items():
+        state[STATE_BUMPLUM + stage, :2] = m
+    return RunInputs(n=4, attributes={TC(k): np.tile(v, (4, 1)) for k, v in tcs.items()}, state=state,
+                     textures=textures, samplers={s: SamplerState(filter="point") for s in textures})
+
+
+def test_texbeml_luminance(ex):
+    # texbeml: texbem, then t(m).rgba *= t(n).b * LSCALE + LOFFSET (D3D8 texbeml page), the factor
+    # and the product in the texture-address unit (FP32 under refrast)
+    src = rg.Texture.from_array(np.tile([0.5, 0.5, 0.6, 1.0], (4, 4, 1)), format="A8R8G8B8")
+    lut = _grid_texture()
+    prog = assign_formats(rg.shader("ps_1_1\ntex t0\ntexbeml t1, t0\nmov r0, t1\n"), "refrast", {0: src, 1: lut})
+    inp = _state_inputs({0: (0.5, 0.5, 0, 1), 1: (0.125, 0.25, 0, 1)}, {0: src, 1: lut},
+                        bump={1: (0.0, 0.0, 0.0, 0.0)}, lum={1: (0.5, 0.25)})
+    got = EXECUTORS[ex](prog, inp).outputs[0][0]
+    b = F(153, 255)                                  # round(0.6 * 255) = 153
+    k = F(f32(float(b * F(1, 2) + F(1, 4))))         # luminance factor, one FP32 rounding
+    i, j = 2, 4                                      # (0.125, 0.25) with a zero matrix -> texel (2, 4)
+    texel = [F(i, 255), F(j, 255), F(i + j, 255), F(1)]
+    assert list(got) == [f32(float(t * k)) for t in texel]
+
+
+def test_texm3x3_and_texdp3(ex):
+    # texm3x3 t3, t0: t3 = (TC1.t0, TC2.t0, TC3.t0, 1); texdp3 t1, t0: t1.rgba = TC1.xyz . t0.rgb
+    src = rg.Texture.from_array(np.tile([0.2, 0.4, 0.8, 1.0], (4, 4, 1)), format="A8R8G8B8")
+    t0 = [F(round(v * 255), 255) for v in (0.2, 0.4, 0.8)]
+    tc = {0: (0.5, 0.5, 0, 1), 1: (0.5, 0.25, 0.125, 1), 2: (1, 0, 0, 1), 3: (0, 0.5, 0.5, 1)}
+
+    def dot(k):
+        return sum(F(c) * t for c, t in zip(tc[k][:3], t0))
+    prog = assign_formats(rg.shader("ps_1_2\ntex t0\ntexm3x3pad t1, t0\ntexm3x3pad t2, t0\ntexm3x3 t3, t0\n"
+                                    "mov r0, t3\n"), "refrast", {0: src})
+    got = EXECUTORS[ex](prog, _state_inputs(tc, {0: src})).outputs[0][0]
+    assert list(got) == [f32(float(dot(1))), f32(float(dot(2))), f32(float(dot(3))), 1.0]
+    prog = assign_formats(rg.shader("ps_1_2\ntex t0\ntexdp3 t1, t0\nmov r0, t1\n"), "refrast", {0: src})
+    got = EXECUTORS[ex](prog, _state_inputs(tc, {0: src})).outputs[0][0]
+    assert list(got) == [f32(float(dot(1)))] * 4
+
+
+def test_ps1x_result_and_source_modifiers(ex):
+    # _x4, _d2, _bx2, 1-x, _bias (D3D8 modifiers pages); constants held in FP32 under refrast
+    text = ("ps_1_1\ndef c0, 0.75, 0.25, 0.5, 0.125\ndef c1, 0.5, 0.5, 0.5, 0.5\n"
+            "mul_x4 r0, c0, c1\nmul_d2 r1, c0, c1\nadd r0.rgb, c0_bx2, 1-c1\n+sub r0.a, c0_bias, c1\n"
+            "mov r1, r1\nadd r0, r0, r1\n")
+    got = run_text(text, ex).outputs[0][0]
+    c0 = [F(3, 4), F(1, 4), F(1, 2), F(1, 8)]
+    c1 = F(1, 2)
+    r1 = [x * c1 / 2 for x in c0]
+    r0 = [2 * x - 1 + (1 - c1) for x in c0[:3]] + [c0[3] - F(1, 2) - c1]
+    assert list(got) == [float(a + b) for a, b in zip(r0, r1)]
+
+
+def test_sincos_ps20(ex):
+    # ps_2_0 sincos needs the D3DSINCOSCONST constants; d.x = cos, d.y = sin (full precision here)
+    text = ("ps_2_0\ndef c0, -1.5500992e-006, -2.1701389e-005, 0.0026041667, 0.00026041668\n"
+            "def c1, -0.020833334, -0.125, 1, 0.5\ndef c2, 0.5, 0, 0, 0\n"
+            "mov r1, c2\nsincos r0.xy, r1.x, c0, c1\nmov r0.zw, c2.y\nmov oC0, r0\n")
+    got = run_text(text, ex).outputs[0][0]
+    assert got[0] == f32(math.cos(f32(0.5))) and got[1] == f32(math.sin(f32(0.5)))
