@@ -232,8 +232,12 @@ def assign_formats(program: Program, profile, texture_signature=None) -> Program
                 fmt = dst.fmt
             elif dst.reg.file is File.DEPTHOUT:
                 fmt = prof.format("depth")
-            elif unit == "texaddr":
+            elif unit == "texaddr" and dst.reg.file not in (File.TEMP, File.COLOROUT):
                 fmt = prof.format("texaddr")
+            elif unit == "texaddr":
+                # ps_1_4 texcrd into r#: the value lands in the arithmetic register file, which
+                # holds +-MaxPixelShaderValue (D3D8 texcrd page: "r# can only hold ...").
+                fmt = alu_fmt(dst.pp)
             elif unit == "final":
                 fmt = prof.format("combiner_final")
             elif unit == "product":

@@ -440,3 +440,24 @@ def test_sincos_ps20(ex):
             "mov r1, c2\nsincos r0.xy, r1.x, c0, c1\nmov r0.zw, c2.y\nmov oC0, r0\n")
     got = run_text(text, ex).outputs[0][0]
     assert got[0] == f32(math.cos(f32(0.5))) and got[1] == f32(math.sin(f32(0.5)))
+
+
+def test_ps14_texcrd_bem_phase(ex):
+    # texcrd copies without clamping into r#, which holds the R200 range [-8, 8) (8 saturates);
+    # bem: d.r = s0.r + M00 s1.r + M10 s1.g, d.g = s0.g + M01 s1.r + M11 s1.g (M of stage 1)
+    text = ("ps_1_4\ndef c1, 0.5, -0.25, 0, 0\ntexcrd r1.rgb, t0\nmov r2, c1\nbem r1.rg, r1, r2\nphase\n"
+            "texcrd r3.rgb, t1\nadd r0.rgb, r1, r3\n+mov r0.a, c1.x\n")
+    m = (0.5, 0.25, -0.75, 1.0)
+    prog = assign_formats(rg.shader(text), "r200")
+    inp = _state_inputs({0: (1.5, -0.5, 9.0, 1), 1: (0.25, 0.125, 0.5, 1)}, {}, bump={1: m})
+    got = EXECUTORS[ex](prog, inp).outputs[0][0]
+    r1 = [F(3, 2), F(-1, 2), F(2047, 256)]             # 9.0 saturates to 8 - 1/256 in R200_FIXED
+    s1 = [F(1, 2), F(-1, 4)]
+    r1[0] = r1[0] + F(m[0]) * s1[0] + F(m[2]) * s1[1]
+    r1[1] = r1[1] + F(m[1]) * s1[0] + F(m[3]) * s1[1]
+    r3 = [F(1, 4), F(1, 8), F(1, 2)]
+
+    def q(x):                                           # R200_FIXED: n/256 in [-2048, 2047]
+        return min(max(round(x * 256), -2048), 2047) / F(256)
+    want = [float(q(q(a) + b)) for a, b in zip(r1, r3)] + [0.5]
+    assert list(got) == want
