@@ -250,7 +250,7 @@ def assign_formats(program: Program, profile, texture_signature=None) -> Program
             if dst.reg.file is File.TEX:
                 reg_fmt[dst.reg] = fmt
             if mpsv is not None and unit == "alu" and dst.reg.file in (File.TEMP, File.TEX) \
-                    and fmt.max_value > mpsv:
+                    and fmt.max_value > mpsv and not dst.sat:
                 # Hardware: ps_1_x temporaries hold +-MaxPixelShaderValue (D3D8 caps, Ambiguity 21).
                 post.append((dst, fmt))
         out.extend(pre)
