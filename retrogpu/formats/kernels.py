@@ -142,44 +142,33 @@ def _nan_payload_impl(v, man):
 @njit(cache=True)
 def _fixed_code(x, scale, lo, hi, mode):
     """Exact rounding of float64 ``x * scale`` to an integer code (a float64), saturated to
-    [lo, hi]; mode 0 nearest-even, 1 nearest-up (ties toward +inf), 2 truncate; NaN -> 0."""
+    [lo, hi]; mode 0 nearest-even, 1 nearest-up (ties toward +inf), 2 truncate; NaN -> 0.
+    Written without data-dependent branches in the common path (selects, min/max)."""
     if x != x:
         return 0.0
-    a = abs(x)
-    if a > _BIG:
-        a = _BIG
-    if a < _TINY:
-        a = 0.0
+    a = min(abs(x), _BIG)
+    a = a if a >= _TINY else 0.0
     p = a * scale
     t = _SPLIT * a
     ah = t - (t - a)
     al = a - ah
     e = (ah * scale - p) + al * scale  # p + e == a * scale exactly
     n0 = np.floor(p)
-    r = p - n0
+    r = p - n0  # exact
     neg = x < 0.0
     if mode == 2:
-        n = n0
-        if r == 0.0 and e < 0.0:
-            n = n0 - 1.0
+        n = n0 - np.float64((r == 0.0) & (e < 0.0))
     else:
-        n = n0
-        if r >= 0.25:
-            d = (r - 0.5) + e
-            if d > 0.0:
+        # exact sign: for r >= 0.25, r - 0.5 is exact; for r < 0.25 the sum is negative anyway
+        d = (r - 0.5) + e
+        n = n0 + np.float64(d > 0.0)
+        if d == 0.0:  # an exact tie (rare)
+            if mode == 0:
+                n = n0 + np.float64((np.int64(n0) & 1) == 1)
+            elif not neg:
                 n = n0 + 1.0
-            elif d == 0.0:
-                if mode == 0:
-                    if (np.int64(n0) & 1) == 1:
-                        n = n0 + 1.0
-                elif not neg:
-                    n = n0 + 1.0
-    if neg:
-        n = -n
-    if n < lo:
-        n = lo
-    if n > hi:
-        n = hi
+    n = n * (1.0 - 2.0 * np.float64(neg))
+    n = min(max(n, lo), hi)
     return n + 0.0
 
 
