@@ -1,0 +1,213 @@
+"""Texture sampling benchmark: M samples/s of `retrogpu.texture.fast` against a hand-written numba
+kernel of the same float64 math, measured side by side in one run (single thread).
+
+    python bench/sampling.py            # 1M samples per case
+    python bench/sampling.py --n 200000 # quick
+
+Cases: a 256x256 A8R8G8B8 and a 256x256 G16R16 2D texture and a 64x64 A8R8G8B8 cube map; point and
+bilinear; clamp and wrap; no mips. Variants:
+
+- ``packed``: ``sample_packed(data, meta, row, coords, lod, out)``;
+- ``one``: ``sample_one`` called per pixel from an njit loop exactly as ``retrogpu/exec/
+  _fast_kernel.py`` ``_texld`` does (per-sampler slices of the concatenated texture arrays,
+  a row of the 2-D sampler table, a reused ``o4`` scratch, results copied into ``res[c, t]``);
+- ``one4``: the allocation-free ``sample4`` (returns a 4-tuple) in the same loop, if present;
+- ``hand``: a hand-written loop of the reference's float64 formulas for exactly this case (2D or
+  cube, point or bilinear, clamp or wrap, no mips, no border, no weight quantization).
+
+Every variant is checked bit for bit against the others before it is timed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from numba import njit  # noqa: E402
+
+from retrogpu.formats.texel import COORD_LIMIT  # noqa: E402
+from retrogpu.texture import SamplerState, Texture, fast  # noqa: E402
+from retrogpu.texture.fast import _face_coords, sample_one, sample_packed  # noqa: E402
+
+HAS4 = hasattr(fast, "sample4")
+if HAS4:
+    from retrogpu.texture.fast import sample4  # noqa: E402
+else:  # the benchmark also runs on the code before sample4 existed
+    sample4 = sample_one
+
+
+@njit(cache=True)
+def run_one(tdata, tmeta, toff, moff, srow, s, PC, lod, res, o4):
+    # the executor's call pattern (retrogpu/exec/_fast_kernel.py, _texld)
+    data = tdata[toff[s]:toff[s + 1]]
+    meta = tmeta[moff[s]:moff[s + 1]]
+    row = srow[s]
+    for t in range(PC.shape[1]):
+        sample_one(data, meta, row, PC[0, t], PC[1, t], PC[2, t], lod[t], o4)
+        for c in range(4):
+            res[c, t] = o4[c]
+
+
+if HAS4:
+    @njit(cache=True)
+    def run_one4(tdata, tmeta, toff, moff, srow, s, PC, lod, res, o4):
+        data = tdata[toff[s]:toff[s + 1]]
+        meta = tmeta[moff[s]:moff[s + 1]]
+        row = srow[s]
+        for t in range(PC.shape[1]):
+            r, g, b, a = sample4(data, meta, row, PC[0, t], PC[1, t], PC[2, t], lod[t])
+            res[0, t] = r
+            res[1, t] = g
+            res[2, t] = b
+            res[3, t] = a
+else:
+    run_one4 = None
+
+
+@njit(cache=True)
+def _hand_index(i, n, wrap):
+    if wrap:
+        return i % n
+    return min(max(i, 0), n - 1)
+
+
+@njit(cache=True)
+def _hand_san(u, lim):
+    if np.isnan(u):
+        return 0.0
+    return min(max(u, -lim), lim)
+
+
+@njit(cache=True)
+def hand(data, w, h, cube, bilinear, wrap, PC, res, lim):
+    """The reference formulas (float64) for one case, written out by hand."""
+    for t in range(PC.shape[1]):
+        if cube:
+            face, s, tt = _face_coords(PC[0, t], PC[1, t], PC[2, t])
+        else:
+            face, s, tt = 0, PC[0, t], PC[1, t]
+        off = face * w * h
+        u = _hand_san(s * w, lim)
+        v = _hand_san(tt * h, lim)
+        if not bilinear:
+            i = _hand_index(int(np.floor(u)), w, wrap)
+            j = _hand_index(int(np.floor(v)), h, wrap)
+            p = (off + j * w + i) * 4
+            for c in range(4):
+                res[c, t] = data[p + c]
+            continue
+        x = u - 0.5
+        y = v - 0.5
+        fx = np.floor(x)
+        fy = np.floor(y)
+        a = x - fx
+        b = y - fy
+        i0 = _hand_index(int(fx), w, wrap)
+        i1 = _hand_index(int(fx) + 1, w, wrap)
+        j0 = _hand_index(int(fy), h, wrap)
+        j1 = _hand_index(int(fy) + 1, h, wrap)
+        p00 = (off + j0 * w + i0) * 4
+        p10 = (off + j0 * w + i1) * 4
+        p01 = (off + j1 * w + i0) * 4
+        p11 = (off + j1 * w + i1) * 4
+        for c in range(4):
+            t00 = data[p00 + c]
+            t10 = data[p10 + c]
+            t01 = data[p01 + c]
+            t11 = data[p11 + c]
+            top = t00 if a == 0.0 else t00 + a * (t10 - t00)
+            bot = t01 if a == 0.0 else t01 + a * (t11 - t01)
+            res[c, t] = top if b == 0.0 else top + b * (bot - top)
+
+
+def make_cases(rng):
+    img = rng.uniform(0, 1, (256, 256, 4)).astype(np.float32)
+    cube = rng.uniform(0, 1, (6, 64, 64, 4)).astype(np.float32)
+    a8 = Texture.from_array(img, format="A8R8G8B8")
+    g16 = Texture.from_array(img[..., :2], format="G16R16")
+    cb = Texture.from_array(cube, format="A8R8G8B8", kind="cube")
+    return [("A8R8G8B8 256^2", a8), ("G16R16 256^2", g16), ("A8R8G8B8 cube 64^2", cb)]
+
+
+def best(fn, reps):
+    fn()  # warm (compile / cache load)
+    ts = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return min(ts)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=1_000_000)
+    ap.add_argument("--reps", type=int, default=5)
+    args = ap.parse_args()
+    n = args.n
+    rng = np.random.default_rng(1)
+    cases = make_cases(rng)
+    print(f"{n} samples per case, 1 thread, best of {args.reps}; M samples/s"
+          f" (sample4 {'present' if HAS4 else 'absent: one4 = one'})")
+    hdr = f"{'texture':20s} {'filter':6s} {'addr':5s} {'packed':>7s} {'one':>7s} {'one4':>7s} {'hand':>7s}" \
+          f"  {'one/hand':>8s} {'one4/hand':>9s} {'packed/hand':>11s}"
+    print(hdr)
+    ratios = []
+    for name, tex in cases:
+        is_cube = tex.kind == "cube"
+        if is_cube:
+            coords = rng.normal(0, 1, (n, 3))
+        else:
+            coords = np.concatenate([rng.uniform(-1.0, 2.0, (n, 2)), np.zeros((n, 1))], axis=1)
+        PC = np.ascontiguousarray(np.concatenate([coords.T, np.ones((1, n))], axis=0))
+        lod = np.zeros(n)
+        data, meta = tex.packed()
+        # the executor's concatenated layout: a dummy sampler 0, then this texture as sampler 1
+        tdata = np.concatenate([np.zeros(16), data])
+        tmeta = np.concatenate([np.array([0, 1, 1, 0, 0, 2, 2], dtype=np.int64), meta])
+        toff = np.array([0, 16, tdata.size], dtype=np.int64)
+        moff = np.array([0, 7, tmeta.size], dtype=np.int64)
+        for filt in ("point", "linear"):
+            for addr in ("clamp", "wrap"):
+                smp = SamplerState(filter=filt, address_u=addr, address_v=addr)
+                row = smp.row()
+                srow = np.ascontiguousarray(np.stack([row, row]))
+                out = np.empty((n, 4))
+                res = np.empty((4, n))
+                res4 = np.empty((4, n))
+                resh = np.empty((4, n))
+                o4 = np.empty(4)
+                f_packed = lambda: sample_packed(data, meta, row, coords, lod, out)  # noqa: E731
+                f_one = lambda: run_one(tdata, tmeta, toff, moff, srow, 1, PC, lod, res, o4)  # noqa: E731
+                if HAS4:
+                    f_one4 = lambda: run_one4(tdata, tmeta, toff, moff, srow, 1, PC, lod, res4, o4)  # noqa: E731
+                else:
+                    f_one4 = lambda: run_one(tdata, tmeta, toff, moff, srow, 1, PC, lod, res4, o4)  # noqa: E731
+                w, h = int(meta[5]), int(meta[6])
+                f_hand = lambda: hand(data, w, h, is_cube, filt == "linear", addr == "wrap",  # noqa: E731
+                                      PC, resh, float(COORD_LIMIT))
+                tp = best(f_packed, args.reps)
+                to = best(f_one, args.reps)
+                t4 = best(f_one4, args.reps)
+                th = best(f_hand, args.reps)
+                for label, r in (("one", res), ("one4", res4), ("hand", resh)):
+                    if not np.array_equal(out.T.view(np.uint64), r.view(np.uint64)):
+                        raise SystemExit(f"MISMATCH {label} vs packed: {name} {filt} {addr}")
+                m = [n / x / 1e6 for x in (tp, to, t4, th)]
+                ratios.append((m[1] / m[3], m[2] / m[3], m[0] / m[3]))
+                print(f"{name:20s} {filt:6s} {addr:5s} {m[0]:7.1f} {m[1]:7.1f} {m[2]:7.1f} {m[3]:7.1f}"
+                      f"  {m[1] / m[3]:8.2f} {m[2] / m[3]:9.2f} {m[0] / m[3]:11.2f}")
+    g = np.exp(np.mean(np.log(np.array(ratios)), axis=0))
+    print(f"geometric mean of speed vs hand: one {g[0]:.2f}  one4 {g[1]:.2f}  packed {g[2]:.2f}")
+    print("all variants bit-identical to sample_packed")
+
+
+if __name__ == "__main__":
+    main()
