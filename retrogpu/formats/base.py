@@ -41,6 +41,7 @@ KIND_FLOAT = 1.0
 ROW_SCALE = 2         # code of 1.0
 ROW_LO = 3            # lowest code
 ROW_HI = 4            # highest code
+ROW_TIE_WINDOW = 5    # half-width (in codes) of the band around k + 1/2 read as an exact tie
 # floating point
 ROW_MAN_BITS = 2      # stored mantissa bits
 ROW_EMIN = 3          # exponent of min_normal

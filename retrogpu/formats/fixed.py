@@ -7,6 +7,13 @@ Rounding (a field, applied to the exact real ``v = x * scale``):
   "c·(2^n−1) + 0.5, then truncate" (D3D10 data conversion rules; for c >= 0 truncation is floor).
 - ``"truncate"``: toward zero.
 
+Tie window (a field, ``tie_window``, in code units, default 0.0): with ``w > 0`` a value whose
+exact ``|x| * scale`` lies within ``w`` of a half-code ``k + 1/2`` is rounded as the exact tie
+``k + 1/2`` (by the rule above). It serves formats whose hardware computes on integer codes while
+the emulation computes in float64, so that a tie of the hardware (e.g. code n - 127.5) is not decided
+by float64 representation noise. ``w = 0`` is the exact rounding of the float64 input. Only the
+nearest roundings have ties; ``truncate`` needs ``w = 0``.
+
 Then the code saturates to ``[lo, hi]``. NaN becomes code 0 (Hardware: NV_fragment_program
 §3.11.4.x, "NaN ... converted to zero" for fx12), ±inf saturate to ``hi``/``lo``, and −0 becomes
 +0 (a fixed-point code has no sign of zero).
@@ -18,13 +25,14 @@ input's dtype (float32 results are a float32 division, not a rounded float64).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import FormatError
 from .base import (FAST_MIN_SIZE, KIND_FIXED, NEAREST_EVEN, NEAREST_UP, ROUNDING_CODES, ROW_HI, ROW_KIND, ROW_LEN, ROW_LO,
-                   ROW_ROUNDING, ROW_SCALE, TRUNCATE, Format, as_code_array, as_real_array)
+                   ROW_ROUNDING, ROW_SCALE, ROW_TIE_WINDOW, TRUNCATE, Format, as_code_array, as_real_array)
 
 # Veltkamp's splitting constant for float64, 2**27 + 1.
 _SPLIT = 134217729.0
@@ -33,6 +41,8 @@ _SPLIT = 134217729.0
 _BIG = 2.0**60
 _TINY = 2.0**-60
 _MAX_SCALE = 2**24  # codes and scale stay exact in float32
+# A tie window must stay far below half a code (and a power of two keeps c +- w exact).
+_MAX_TIE_WINDOW = 2.0**-4
 
 
 @dataclass(frozen=True)
@@ -52,6 +62,10 @@ class FixedFormat(Format):
         below ``lo`` as ``lo`` (D3D10 SNORM: codes -128 and -127 both mean -1.0).
     rounding : {"nearest-even", "nearest-up", "truncate"}
         See the module docstring.
+    tie_window : float
+        Half-width, in code units, of the band around each half-code ``k + 1/2`` that is rounded as
+        the exact tie (see the module docstring). 0.0 (default) or a power of two up to 2**-4;
+        needs a nearest rounding.
     notes : str
         Evidence for the choices (sources, `Unverified:` remarks). Not part of equality.
 
@@ -69,6 +83,7 @@ class FixedFormat(Format):
     lo: int = 0
     hi: int = 255
     rounding: str = NEAREST_EVEN
+    tie_window: float = 0.0
     notes: str = field(default="", compare=False, repr=False)
 
     def __post_init__(self):
@@ -81,6 +96,15 @@ class FixedFormat(Format):
             raise FormatError(f"{self.name}: scale must be a positive integer below 2**24, got {self.scale}")
         if self.rounding not in ROUNDING_CODES:
             raise FormatError(f"{self.name}: rounding must be one of {sorted(ROUNDING_CODES)}, got {self.rounding!r}")
+        w = self.tie_window
+        if isinstance(w, bool) or not isinstance(w, (int, float, np.integer, np.floating)):
+            raise FormatError(f"{self.name}: tie_window must be a real number, got {w!r}")
+        w = float(w)
+        if w != 0.0 and not (0.0 < w <= _MAX_TIE_WINDOW and math.frexp(w)[0] == 0.5):
+            raise FormatError(f"{self.name}: tie_window must be 0 or a power of two up to 2**-4, got {w!r}")
+        if w != 0.0 and self.rounding == TRUNCATE:
+            raise FormatError(f"{self.name}: tie_window needs a nearest rounding (truncate has no ties)")
+        object.__setattr__(self, "tie_window", w)
         cmin, cmax = self.code_range
         if not (cmin <= self.lo <= 0 <= self.hi <= cmax) or self.lo == self.hi:
             raise FormatError(
@@ -89,12 +113,12 @@ class FixedFormat(Format):
 
     @classmethod
     def twos_complement(cls, name: str, int_bits: int, frac_bits: int, rounding: str = NEAREST_EVEN,
-                        notes: str = "") -> "FixedFormat":
+                        notes: str = "", tie_window: float = 0.0) -> "FixedFormat":
         """A signed two's-complement format with ``int_bits`` integer and ``frac_bits`` fraction bits
         (plus the sign bit): range [-2**int_bits, 2**int_bits - 2**-frac_bits]."""
         bits = 1 + int_bits + frac_bits
         return cls(name, bits=bits, scale=2**frac_bits, lo=-(2 ** (bits - 1)), hi=2 ** (bits - 1) - 1,
-                   rounding=rounding, notes=notes)
+                   rounding=rounding, tie_window=tie_window, notes=notes)
 
     # --- properties -------------------------------------------------------------------------
 
@@ -168,10 +192,16 @@ class FixedFormat(Format):
             if self.rounding == TRUNCATE:
                 n = n0 - ((r == 0.0) & (e < 0.0))
             else:
-                d = (r - 0.5) + e  # exact sign when r >= 0.25
+                c = r - 0.5  # exact when r >= 0.25
+                d = c + e  # exact sign when r >= 0.25
                 half = r >= 0.25
-                up = half & (d > 0.0)
-                tie = half & (d == 0.0)
+                w = self.tie_window
+                if w == 0.0:
+                    tie = half & (d == 0.0)
+                else:
+                    # |c + e| <= w, decided exactly: c -+ w is exact near a tie (w a power of two)
+                    tie = half & ((c - w) + e <= 0.0) & ((c + w) + e >= 0.0)
+                up = half & (d > 0.0) & ~tie
                 if self.rounding == NEAREST_EVEN:
                     tie_up = np.fmod(n0, 2.0) == 1.0
                 else:  # NEAREST_UP: ties toward +inf, i.e. magnitude down for negatives
@@ -235,4 +265,5 @@ class FixedFormat(Format):
         row[ROW_SCALE] = self.scale
         row[ROW_LO] = self.lo
         row[ROW_HI] = self.hi
+        row[ROW_TIE_WINDOW] = self.tie_window
         return row

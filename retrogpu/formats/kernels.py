@@ -29,7 +29,8 @@ from numba import njit, prange, types
 from numba.extending import intrinsic, overload
 
 from .base import (KIND_FIXED, ROW_DENORMALS, ROW_EMAX, ROW_EMIN, ROW_HI, ROW_KIND, ROW_LEN, ROW_LO,
-                   ROW_MAN_BITS, ROW_MAX_VALUE, ROW_MIN_NORMAL, ROW_OVERFLOW, ROW_ROUNDING, ROW_SCALE)
+                   ROW_MAN_BITS, ROW_MAX_VALUE, ROW_MIN_NORMAL, ROW_OVERFLOW, ROW_ROUNDING, ROW_SCALE,
+                   ROW_TIE_WINDOW)
 
 __all__ = ["ROW_LEN", "quantize_scalar", "quantize_inplace", "quantize_array", "encode_array", "decode_array",
            "q16", "q16_array"]
@@ -140,9 +141,10 @@ def _nan_payload_impl(v, man):
 # --- the rounding of one value --------------------------------------------------------------
 
 @njit(cache=True)
-def _fixed_code(x, scale, lo, hi, mode):
+def _fixed_code(x, scale, lo, hi, mode, w):
     """Exact rounding of float64 ``x * scale`` to an integer code (a float64), saturated to
-    [lo, hi]; mode 0 nearest-even, 1 nearest-up (ties toward +inf), 2 truncate; NaN -> 0.
+    [lo, hi]; mode 0 nearest-even, 1 nearest-up (ties toward +inf), 2 truncate; NaN -> 0;
+    ``w`` the tie window in codes (`FixedFormat.tie_window`; 0 = exact ties only).
     Written without data-dependent branches in the common path (selects, min/max)."""
     if x != x:
         return 0.0
@@ -160,13 +162,15 @@ def _fixed_code(x, scale, lo, hi, mode):
         n = n0 - np.float64((r == 0.0) & (e < 0.0))
     else:
         # exact sign: for r >= 0.25, r - 0.5 is exact; for r < 0.25 the sum is negative anyway
-        d = (r - 0.5) + e
+        c = r - 0.5
+        d = c + e
         n = n0 + np.float64(d > 0.0)
-        if d == 0.0:  # an exact tie (rare)
+        # a tie: |c + e| <= w, decided exactly (c -+ w is exact for r >= 0.25, w a power of two)
+        if r >= 0.25 and (c - w) + e <= 0.0 and (c + w) + e >= 0.0:  # rare
             if mode == 0:
                 n = n0 + np.float64((np.int64(n0) & 1) == 1)
-            elif not neg:
-                n = n0 + 1.0
+            else:  # ties toward +inf: magnitude up for positives only
+                n = n0 + np.float64(not neg)
     n = n * (1.0 - 2.0 * np.float64(neg))
     n = min(max(n, lo), hi)
     return n + 0.0
@@ -228,7 +232,8 @@ def quantize_scalar(x, row):
     """
     v = np.float64(x)
     if row[ROW_KIND] == KIND_FIXED:
-        code = _fixed_code(v, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]))
+        code = _fixed_code(v, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]),
+                           row[ROW_TIE_WINDOW])
         return code / row[ROW_SCALE]
     man = np.int64(row[ROW_MAN_BITS])
     if v != v:
@@ -241,12 +246,12 @@ def quantize_scalar(x, row):
 # --- loops ------------------------------------------------------------------------------------
 
 @njit(cache=True)
-def _loop_fixed(buf, scale, lo, hi, mode):
+def _loop_fixed(buf, scale, lo, hi, mode, w):
     box = np.empty(1, dtype=buf.dtype)
     box[0] = scale
     s = box[0]  # the scale in the buffer's dtype: float32 tiles divide in float32
     for i in range(buf.shape[0]):
-        buf[i] = _fixed_code(np.float64(buf[i]), scale, lo, hi, mode)
+        buf[i] = _fixed_code(np.float64(buf[i]), scale, lo, hi, mode, w)
         buf[i] = buf[i] / s
 
 
@@ -277,7 +282,8 @@ def quantize_inplace(buf, row):
         ``fmt.kernel_row()``.
     """
     if row[ROW_KIND] == KIND_FIXED:
-        _loop_fixed(buf, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]))
+        _loop_fixed(buf, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]),
+                    row[ROW_TIE_WINDOW])
         return
     man = np.int64(row[ROW_MAN_BITS])
     emin = np.int64(row[ROW_EMIN])
@@ -327,12 +333,12 @@ def q16_array(x, out):
 # --- parallel whole-array rounding (fmt.quantize on large arrays) -----------------------------
 
 @njit(cache=True, parallel=True)
-def _par_fixed(x, out, scale, lo, hi, mode):
+def _par_fixed(x, out, scale, lo, hi, mode, w):
     box = np.empty(1, dtype=out.dtype)
     box[0] = scale
     s = box[0]
     for i in prange(x.shape[0]):
-        out[i] = _fixed_code(np.float64(x[i]), scale, lo, hi, mode)
+        out[i] = _fixed_code(np.float64(x[i]), scale, lo, hi, mode, w)
         out[i] = out[i] / s
 
 
@@ -350,7 +356,8 @@ def quantize_array(x, out, row):
     """``out[:] = quantize(x)`` for 1-D contiguous arrays of one dtype (float32 or float64), in
     parallel (numba threads); ``out`` may be ``x``. Bit-identical to `quantize_inplace`."""
     if row[ROW_KIND] == KIND_FIXED:
-        _par_fixed(x, out, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]))
+        _par_fixed(x, out, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]),
+                    row[ROW_TIE_WINDOW])
         return
     man, emin, emax = int(row[ROW_MAN_BITS]), int(row[ROW_EMIN]), int(row[ROW_EMAX])
     mode, denorm, saturate = int(row[ROW_ROUNDING]), bool(row[ROW_DENORMALS]), bool(row[ROW_OVERFLOW])
@@ -363,9 +370,9 @@ def quantize_array(x, out, row):
 # --- codes: encode / decode of whole arrays (fmt.encode / fmt.decode on large arrays) --------
 
 @njit(cache=True, parallel=True)
-def _enc_fixed(x, out, scale, lo, hi, mode):
+def _enc_fixed(x, out, scale, lo, hi, mode, w):
     for i in prange(x.shape[0]):
-        out[i] = np.int64(_fixed_code(np.float64(x[i]), scale, lo, hi, mode))
+        out[i] = np.int64(_fixed_code(np.float64(x[i]), scale, lo, hi, mode, w))
 
 
 @njit(cache=True)
@@ -455,7 +462,8 @@ def encode_array(x, out, row, nbits):
     """``out[:] = encode(x)`` for 1-D contiguous float32/float64 ``x`` (``out``: int32 codes for
     fixed point, uint16/uint32 bit patterns of ``nbits`` for floats), in parallel."""
     if row[ROW_KIND] == KIND_FIXED:
-        _enc_fixed(x, out, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]))
+        _enc_fixed(x, out, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]),
+                    row[ROW_TIE_WINDOW])
         return
     _enc_float(x, out, int(row[ROW_MAN_BITS]), int(row[ROW_EMIN]), int(row[ROW_EMAX]), int(row[ROW_ROUNDING]),
                bool(row[ROW_DENORMALS]), bool(row[ROW_OVERFLOW]), row[ROW_MAX_VALUE], row[ROW_MIN_NORMAL], nbits)

@@ -12,6 +12,15 @@ from .base import NEAREST_EVEN, TRUNCATE
 from .fixed import FixedFormat
 from .floating import FloatFormat
 
+# Quirk: the ALU/combiner hardware computes on integer codes, where ties are exact (code n - 127.5
+# from bias_by_negative_one_half or D3DTOP_ADDSIGNED, odd code * 1/2 from scale_by_one_half); the
+# executors compute in float64, where n/255 is not representable and x*255 lands a few ulps (~1e-13
+# codes) off the half-code. In that domain a genuine non-tie is >= 1/510 code from one (products
+# n*m/255), so a band of 2**-20 codes around each half-code is read as the exact tie and rounded by
+# the format's rule. Unverified: the hardware's tie rule itself (nearest-even kept). Storage formats
+# (UNORM*, SNORM*) keep the exact rounding of arbitrary float64 inputs (tie_window 0).
+ALU_TIE_WINDOW = 2.0**-20
+
 UNORM8 = FixedFormat(
     "UNORM8", bits=8, scale=255, lo=0, hi=255,
     notes="Hardware: 8-bit colour/texels k/255 (D3D10 data conversion rules, UNORM: c/(2^n-1)).")
@@ -19,11 +28,11 @@ UNORM16 = FixedFormat(
     "UNORM16", bits=16, scale=65535, lo=0, hi=65535,
     notes="Hardware: 16-bit unsigned texels k/65535 (HILO16, G16R16; D3D10 UNORM rule).")
 S9_NV = FixedFormat(
-    "S9_NV", bits=9, scale=255, lo=-255, hi=255,
+    "S9_NV", bits=9, scale=255, lo=-255, hi=255, tie_window=ALU_TIE_WINDOW,
     notes="Hardware: NV_register_combiners 'precision' issue / NV_texture_shader 'signed fixed-point' "
           "issue: 1.0 = 255, -1.0 = -255; the spec clamps to [-1, 1].")
 S9_NV_256 = FixedFormat(
-    "S9_NV_256", bits=9, scale=255, lo=-256, hi=255,
+    "S9_NV_256", bits=9, scale=255, lo=-256, hi=255, tie_window=ALU_TIE_WINDOW,
     notes="Hardware: NV_texture_shader issue: the 9-bit format also holds -256 (= -1.0039). "
           "Unverified: whether combiner math ever produces it.")
 SNORM8_NV = FixedFormat(
@@ -36,11 +45,11 @@ SNORM8 = FixedFormat(
     "SNORM8", bits=8, scale=127, lo=-127, hi=127,
     notes="D3D10 data conversion rules, SNORM: max(n/127, -1); code -128 also decodes to -1.0.")
 FX12 = FixedFormat(
-    "FX12", bits=12, scale=1024, lo=-2048, hi=2047,
+    "FX12", bits=12, scale=1024, lo=-2048, hi=2047, tie_window=ALU_TIE_WINDOW,
     notes="Hardware: NV_fragment_program 'fx12': 12-bit two's complement, 10 fraction bits, "
           "[-2, 2047/1024]; NaN -> 0. Unverified: rounding (we use nearest-even).")
 R200_FIXED = FixedFormat.twos_complement(
-    "R200_FIXED", int_bits=3, frac_bits=8,
+    "R200_FIXED", int_bits=3, frac_bits=8, tie_window=ALU_TIE_WINDOW,
     notes="ATI_fragment_shader: internal range [-8, 8]. Unverified: the bit width; we assume sign + "
           "3 integer + 8 fraction bits (two's complement, so +8 itself is 8 - 1/256). Build other widths "
           "with FixedFormat.twos_complement(name, int_bits, frac_bits).")

@@ -4,7 +4,8 @@
   extremes, the smallest normal and subnormal values, and ±inf/NaN where the format has them.
 - ``reals_for(fmt)``: real inputs (Python floats) concentrated where rounding is decided: exact
   midpoints between neighbouring representable values and the floats next to them, the range
-  edges (overflow threshold, flush threshold, saturation), plus ordinary floats.
+  edges (overflow threshold, flush threshold, saturation), the edges of a fixed format's
+  ``tie_window``, plus ordinary floats.
 
 Examples
 --------
@@ -141,7 +142,17 @@ def reals_for(fmt, *, width: int = 64, allow_nan: bool = True,
     lo = max(fmt.min_value * 1.25, -1e300) if fmt.min_value < 0 else -0.25
     inside = st.floats(min_value=lo, max_value=min(fmt.max_value * 1.25, 1e300), allow_nan=False)
     anything = st.floats(allow_nan=allow_nan, allow_infinity=allow_infinity)
-    s = st.one_of(mids, near, edges, edge_near, inside, anything)
+    parts = [mids, near, edges, edge_near, inside, anything]
+    if isinstance(fmt, FixedFormat) and fmt.tie_window:
+        # the edges of the tie window: (k + 1/2 +- w) / scale and the floats next to them
+        w = Fraction(fmt.tie_window)
+
+        def window_edge(t) -> float:
+            code, side, steps = t
+            return _next(float((Fraction(2 * code + 1, 2) + side * w) / fmt.scale), steps)
+        parts.append(st.tuples(st.integers(fmt.lo - 1, fmt.hi), st.sampled_from((-1, 1)),
+                               st.integers(-3, 3)).map(window_edge))
+    s = st.one_of(*parts)
 
     def admissible(x: float) -> bool:
         if x != x:

@@ -32,13 +32,22 @@ def round_integer(v: Fraction, rounding: str) -> int:
     raise AssertionError(rounding)
 
 
-def fixed_code(x: float, scale: int, lo: int, hi: int, rounding: str) -> int:
-    """The code a fixed-point format stores for the real x (NaN -> 0, inf saturates)."""
+def snap_ties(v: Fraction, window) -> Fraction:
+    """v, or the half-code k + 1/2 when |v - (k + 1/2)| <= window (the tie window, in codes)."""
+    if not window:
+        return v
+    half = math.floor(v) + Fraction(1, 2)
+    return half if abs(v - half) <= Fraction(window) else v
+
+
+def fixed_code(x: float, scale: int, lo: int, hi: int, rounding: str, window=0.0) -> int:
+    """The code a fixed-point format stores for the real x (NaN -> 0, inf saturates); values within
+    ``window`` codes of a half-code are rounded as that exact tie."""
     if math.isnan(x):
         return 0
     if math.isinf(x):
         return hi if x > 0 else lo
-    n = round_integer(Fraction(x) * scale, rounding)
+    n = round_integer(snap_ties(Fraction(x) * scale, window), rounding)
     return min(max(n, lo), hi)
 
 
@@ -72,7 +81,7 @@ def to_float32(v: Fraction) -> float:
 
 def expected_fixed(fmt, x: float, dtype=np.float64):
     """What fmt.quantize(dtype(x)) must return, as a Python float."""
-    code = fixed_code(x, fmt.scale, fmt.lo, fmt.hi, fmt.rounding)
+    code = fixed_code(x, fmt.scale, fmt.lo, fmt.hi, fmt.rounding, fmt.tie_window)
     exact = Fraction(code, fmt.scale)
     return to_float32(exact) if dtype == np.float32 else float(exact)
 

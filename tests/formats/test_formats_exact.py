@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -96,8 +97,11 @@ def test_fixed_float64_rounded_once():
     x = math.nextafter(0.5 / 255, 1.0)
     assert int(UNORM8.encode(x)) == (1 if expected(UNORM8, x) > 0 else 0)
     # A float64 with x*1024 = 2.5 + 2**-44: nearest is 3, a tie-to-even on a rounded product gives 2.
+    # (FX12 itself has a tie window of 2**-20 codes; the exact rule is FX12 without it.)
+    exact_fx12 = dataclasses.replace(FX12, name="FX12_EXACT", tie_window=0.0)
     x = (2.5 + 2.0**-44) / 1024
-    assert int(FX12.encode(x)) == 3
+    assert int(exact_fx12.encode(x)) == 3
+    assert int(FX12.encode(x)) == 2   # inside the window: the tie 2.5, to even
 
 
 def test_fp24_rounding_flush_overflow():

@@ -82,6 +82,8 @@ def test_error_within_half_ulp(name, data):
     else:
         ulp = Fraction(float(fmt.ulp(x)))
     bound = ulp if fmt.rounding == "truncate" else ulp / 2
+    if isinstance(fmt, FixedFormat):
+        bound += Fraction(fmt.tie_window) * ulp  # a value inside the tie window rounds as the tie
     assert err <= bound, f"{name}: |q({x!r}) - x| = {float(err)!r} > {float(bound)!r}"
 
 
