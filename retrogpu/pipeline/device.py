@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import DeviceError
 from ..ir.program import (STATE_BUMPENV, STATE_BUMPLUM, STATE_COUNT, STATE_STAGECONST, STATE_TFACTOR,
                           File, Program, Reg)
-from .raster import PIXEL_CENTERS, QuadGrid, rasterize_quad
+from .raster import PIXEL_CENTERS, QuadGrid, bounding_window, rasterize_quad
 
 __all__ = ["Device", "EXECUTORS"]
 
@@ -86,6 +86,7 @@ class Device:
         self._write_mask = "rgba"
         self._blend = None
         self._cache: dict = {}
+        self._decoded_textures: dict = {}
         self.last_draw = None
         self.set_render_target(format=format)
 
@@ -265,7 +266,17 @@ class Device:
             # The profile decides how signed texels and HILO blue decode (Ambiguities 12, 13).
             conv = "d3d10" if prof.signed_convention == "d3d9" else prof.signed_convention
             if hasattr(t, "with_decode") and (t.convention != conv or t.hilo_third != prof.hilo_third):
-                t = t.with_decode(conv, prof.hilo_third)
+                # Cached per (texture, decode) so its packed data is built once, not per draw. A
+                # Texture's codes are read-only arrays (texture.py), so identity is enough; the
+                # entry holds the texture, so its id cannot be reused while cached.
+                key = (id(t), conv, prof.hilo_third)
+                got = self._decoded_textures.get(key)
+                if got is None or got[0] is not t:
+                    if len(self._decoded_textures) >= 32:
+                        self._decoded_textures.clear()
+                    got = (t, t.with_decode(conv, prof.hilo_third))
+                    self._decoded_textures[key] = got
+                t = got[1]
             out[s] = t
         return out
 
@@ -288,7 +299,12 @@ class Device:
         from ..formats.profiles import resolve
         prof = resolve(precision) if precision is not None else self.profile
         program = self.prepared(prof)
-        grid = QuadGrid(self._width, self._height)
+        # Only the quad's bounding box (whole 2x2 quads) is rasterized, run and written: each
+        # pixel there gets the same sample position, plane and quad neighbours (LOD) as in a
+        # full-target pass, and pixels outside it cannot be covered.
+        window = bounding_window(positions, self._width, self._height, pretransformed=pretransformed,
+                                 pixel_center=self.pixel_center)
+        grid = QuadGrid(self._width, self._height, window)
         attrs = {}
         tcs = dict(texcoords or {})
         for stage in tcs:
@@ -313,13 +329,29 @@ class Device:
         else:
             from ..exec.reference import run
         result = run(program, inputs)
-        colour = grid.to_image(result.outputs[0]) if result.outputs else None
-        alive = grid.to_image(result.alive & ras.covered)
         self.last_draw = {"program": program, "inputs": inputs, "grid": grid, "covered": ras.covered,
                           "profile": prof, "write_mask": self._write_mask}
-        if colour is not None:
-            self._write(colour, alive, prof)
+        if result.outputs:
+            alive = result.alive & ras.covered
+            if alive.any():
+                self._write(grid, result.outputs[0], alive)
         return result
 
-    def _write(self, colour, alive, prof):
-        self.target.write(colour, alive, write_mask=self._write_mask, blend=self._blend)
+    def _write(self, grid, colour, alive):
+        """Write the covered, surviving pixels of the grid's window to the render target."""
+        x0, y0, x1, y1 = grid.bounds
+        target = self.target
+        region = None
+        if (x0, y0, x1, y1) != (0, 0, target.width, target.height) and hasattr(target, "_codes"):
+            # A RenderTarget over the window's rows and columns of the same code array (a view),
+            # so conversion and blending touch only the window. Same per-pixel operations.
+            region = object.__new__(type(target))
+            region.__dict__.update(target.__dict__)
+            region._codes = target._codes[y0:y1, x0:x1]
+            region.width, region.height = x1 - x0, y1 - y0
+        if region is None:
+            target.write(grid.to_image(colour), grid.to_image(alive), write_mask=self._write_mask,
+                         blend=self._blend)
+        else:
+            region.write(grid.to_window(colour), grid.to_window(alive), write_mask=self._write_mask,
+                         blend=self._blend)

@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import DeviceError
 
-__all__ = ["QuadGrid", "Raster", "rasterize_quad", "PIXEL_CENTERS"]
+__all__ = ["QuadGrid", "Raster", "rasterize_quad", "bounding_window", "screen_positions", "PIXEL_CENTERS"]
 
 #: Sample offset of pixel (x, y) in screen space, per convention.
 PIXEL_CENTERS = {"d3d9": 0.0, "gl": 0.5}
@@ -28,30 +28,95 @@ PIXEL_CENTERS = {"d3d9": 0.0, "gl": 0.5}
 
 @dataclass
 class QuadGrid:
-    """The pixels of a width x height target in quad order (padded to even sizes)."""
+    """The pixels of a width x height target in quad order (padded to even sizes).
+
+    ``window`` (x0, y0, x1, y1), all even and inside the padded size, restricts the grid to that
+    rectangle of whole 2x2 quads (a draw's bounding box); ``xs``/``ys`` stay target coordinates,
+    so every pixel keeps the sample position, plane and quad neighbours it has in the full grid.
+    """
 
     width: int
     height: int
+    window: tuple | None = None
 
     def __post_init__(self):
         self.pw = self.width + (self.width & 1)
         self.ph = self.height + (self.height & 1)
-        qy, qx, k = np.meshgrid(np.arange(self.ph // 2), np.arange(self.pw // 2), np.arange(4), indexing="ij")
+        if self.window is None:
+            self.window = (0, 0, self.pw, self.ph)
+        x0, y0, x1, y1 = (int(v) for v in self.window)
+        if x0 % 2 or y0 % 2 or x1 % 2 or y1 % 2 or not (0 <= x0 < x1 <= self.pw and 0 <= y0 < y1 <= self.ph):
+            raise DeviceError(f"grid window {self.window} is not a rectangle of whole quads inside "
+                              f"{self.pw}x{self.ph}")
+        self.window = (x0, y0, x1, y1)
+        qy, qx, k = np.meshgrid(np.arange(y0 // 2, y1 // 2), np.arange(x0 // 2, x1 // 2), np.arange(4),
+                                indexing="ij")
         self.ys = (2 * qy + k // 2).reshape(-1)
         self.xs = (2 * qx + k % 2).reshape(-1)
         self.n = self.ys.size
         self.inside = (self.xs < self.width) & (self.ys < self.height)
 
     def to_image(self, values: np.ndarray, fill=0.0) -> np.ndarray:
-        """(n, ...) in quad order -> (height, width, ...)."""
+        """(n, ...) in quad order -> (height, width, ...); pixels outside the window get ``fill``."""
         out = np.full((self.ph, self.pw) + values.shape[1:], fill, dtype=values.dtype)
         out[self.ys, self.xs] = values
         return out[:self.height, :self.width]
 
+    @property
+    def bounds(self) -> tuple:
+        """The window clipped to the target: (x0, y0, x1, y1)."""
+        x0, y0, x1, y1 = self.window
+        return x0, y0, min(x1, self.width), min(y1, self.height)
+
+    def to_window(self, values: np.ndarray, fill=0.0) -> np.ndarray:
+        """(n, ...) in quad order -> the image of `bounds`, (y1 - y0, x1 - x0, ...)."""
+        x0, y0, x1, y1 = self.window
+        out = np.full((y1 - y0, x1 - x0) + values.shape[1:], fill, dtype=values.dtype)
+        out[self.ys - y0, self.xs - x0] = values
+        bx0, by0, bx1, by1 = self.bounds
+        return out[:by1 - by0, :bx1 - bx0]
+
+    def contains(self, x: int, y: int) -> bool:
+        """Whether target pixel (x, y) is in the window."""
+        x0, y0, x1, y1 = self.window
+        return x0 <= x < x1 and y0 <= y < y1
+
     def index(self, x: int, y: int) -> int:
-        """Quad-order index of pixel (x, y)."""
-        q = (y // 2) * (self.pw // 2) + (x // 2)
+        """Quad-order index of pixel (x, y) (target coordinates, inside the window)."""
+        if not self.contains(x, y):
+            raise DeviceError(f"pixel ({x}, {y}) is outside the grid window {self.window}")
+        x0, y0, x1, y1 = self.window
+        x, y = x - x0, y - y0
+        q = (y // 2) * ((x1 - x0) // 2) + (x // 2)
         return 4 * q + 2 * (y % 2) + (x % 2)
+
+
+def bounding_window(positions, width: int, height: int, *, pretransformed: bool = False,
+                    pixel_center: str = "d3d9") -> tuple:
+    """The rectangle of whole 2x2 quads (x0, y0, x1, y1) holding every pixel whose sample can be
+    inside the quad's triangles, with one pixel of margin (against rounding in vertex - offset);
+    the whole padded target if a position is not finite."""
+    if pixel_center not in PIXEL_CENTERS:
+        raise DeviceError(f"pixel_center must be one of {tuple(PIXEL_CENTERS)}, got {pixel_center!r}")
+    sx, sy, _ = screen_positions(positions, width, height, pretransformed)
+    pw, ph = width + (width & 1), height + (height & 1)
+    if not (np.isfinite(sx).all() and np.isfinite(sy).all()):
+        return 0, 0, pw, ph
+    off = PIXEL_CENTERS[pixel_center]
+
+    def span(lo, hi, size):
+        a = int(np.clip(np.floor(lo - off) - 1.0, 0, size))
+        b = int(np.clip(np.ceil(hi - off) + 2.0, 0, size))      # exclusive
+        a -= a % 2
+        b += b % 2
+        if b <= a:                  # entirely off the target: one quad, which nothing covers
+            a = min(a, size - 2)
+            b = a + 2
+        return a, b
+
+    x0, x1 = span(sx.min(), sx.max(), pw)
+    y0, y1 = span(sy.min(), sy.max(), ph)
+    return x0, y0, x1, y1
 
 
 @dataclass
@@ -81,6 +146,29 @@ def _per_vertex(value, what):
     raise DeviceError(f"{what}: give one value for all vertices or a list of four")
 
 
+def screen_positions(positions, width: int, height: int, pretransformed: bool = False):
+    """Screen x, y and 1/w of the four vertices (D3D9 viewport transform unless pretransformed)."""
+    pos = [tuple(float(c) for c in p) for p in positions]
+    if len(pos) != 4 or any(not 2 <= len(p) <= 4 for p in pos):
+        raise DeviceError("draw_quad needs four positions of 2 to 4 components (triangle-strip order)")
+    sx = np.empty(4)
+    sy = np.empty(4)
+    inv_w = np.empty(4)
+    for i, p in enumerate(pos):
+        if pretransformed:
+            rhw = p[3] if len(p) > 3 else 1.0
+            sx[i], sy[i], inv_w[i] = p[0], p[1], rhw
+        else:
+            w = p[3] if len(p) > 3 else 1.0
+            if not w > 0:
+                raise DeviceError("clip-space w must be positive (no clipping is modelled)")
+            # Hardware: D3D9 viewport transform X = (x/w + 1) W/2, Y = (1 - y/w) H/2.
+            sx[i] = (p[0] / w + 1.0) * 0.5 * width
+            sy[i] = (1.0 - p[1] / w) * 0.5 * height
+            inv_w[i] = 1.0 / w
+    return sx, sy, inv_w
+
+
 def rasterize_quad(grid: QuadGrid, positions, attributes: dict, *, pretransformed: bool = False,
                    pixel_center: str = "d3d9") -> Raster:
     """Rasterize the triangle strip v0 v1 v2, v2 v1 v3 (D3DPT_TRIANGLESTRIP of four vertices).
@@ -100,24 +188,7 @@ def rasterize_quad(grid: QuadGrid, positions, attributes: dict, *, pretransforme
     """
     if pixel_center not in PIXEL_CENTERS:
         raise DeviceError(f"pixel_center must be one of {tuple(PIXEL_CENTERS)}, got {pixel_center!r}")
-    pos = [tuple(float(c) for c in p) for p in positions]
-    if len(pos) != 4 or any(not 2 <= len(p) <= 4 for p in pos):
-        raise DeviceError("draw_quad needs four positions of 2 to 4 components (triangle-strip order)")
-    sx = np.empty(4)
-    sy = np.empty(4)
-    inv_w = np.empty(4)
-    for i, p in enumerate(pos):
-        if pretransformed:
-            rhw = p[3] if len(p) > 3 else 1.0
-            sx[i], sy[i], inv_w[i] = p[0], p[1], rhw
-        else:
-            w = p[3] if len(p) > 3 else 1.0
-            if not w > 0:
-                raise DeviceError("clip-space w must be positive (no clipping is modelled)")
-            # Hardware: D3D9 viewport transform X = (x/w + 1) W/2, Y = (1 - y/w) H/2.
-            sx[i] = (p[0] / w + 1.0) * 0.5 * grid.width
-            sy[i] = (1.0 - p[1] / w) * 0.5 * grid.height
-            inv_w[i] = 1.0 / w
+    sx, sy, inv_w = screen_positions(positions, grid.width, grid.height, pretransformed)
     off = PIXEL_CENTERS[pixel_center]
     px = grid.xs + off
     py = grid.ys + off
