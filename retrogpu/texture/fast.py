@@ -18,7 +18,7 @@ from numba import njit
 from ..formats.texel import COORD_LIMIT
 from .sampler import ROW
 
-__all__ = ["sample_packed", "sample_one", "project_inplace"]
+__all__ = ["sample_packed", "sample_one", "sample4", "sample_tile", "project_inplace"]
 
 _LIM = COORD_LIMIT
 _FILTER, _MIP, _AU, _AV = ROW.FILTER, ROW.MIP, ROW.AU, ROW.AV
@@ -57,19 +57,10 @@ def _sanitize(u):
 
 @njit(cache=True, inline="always")
 def _tap(off, w, h, i, j, au, av):
-    # flat texel index of tap (i, j) after the address modes, or -1 for the border colour
+    # (flat texel index >= 0, border?) of tap (i, j) after the address modes
     ii, bi = _address(i, w, au)
     jj, bj = _address(j, h, av)
-    if bi or bj:
-        return -1
-    return off + jj * w + ii
-
-
-@njit(cache=True, inline="always")
-def _get(data, row, idx, k):
-    if idx < 0:
-        return row[_BR + k]
-    return data[idx * 4 + k]
+    return off + jj * w + ii, bi or bj
 
 
 @njit(cache=True, inline="always")
@@ -79,22 +70,20 @@ def _lerp(p, q, w):
     return p + w * (q - p)
 
 
+@njit(cache=True, inline="always")
+def _lerp4(p, q, w):
+    return _lerp(p[0], q[0], w), _lerp(p[1], q[1], w), _lerp(p[2], q[2], w), _lerp(p[3], q[3], w)
+
+
 @njit(cache=True)
-def _level_sample(data, meta, row, face, lvl, s, t, res):
-    nl = meta[2]
-    base = 4 + 3 * (face * nl + lvl)
-    off = meta[base]
-    w = meta[base + 1]
-    h = meta[base + 2]
+def _taps(off, w, h, s, t, filt, au, av, wb, half):
+    # Scalars only (no array argument, so no per-call refcounting): the four taps of one level
+    # as (index, border?) pairs and the weights a, b. Point: four times the same tap, a = b = 0.
     u = _sanitize(s * w)
     v = _sanitize(t * h)
-    au = int(row[_AU])
-    av = int(row[_AV])
-    if int(row[_FILTER]) == 1:
-        idx = _tap(off, w, h, int(np.floor(u)), int(np.floor(v)), au, av)
-        for k in range(4):
-            res[k] = _get(data, row, idx, k)
-        return
+    if filt == 1:
+        x, o = _tap(off, w, h, int(np.floor(u)), int(np.floor(v)), au, av)
+        return x, o, x, o, x, o, x, o, 0.0, 0.0
     x = u - 0.5
     y = v - 0.5
     fx = np.floor(x)
@@ -103,10 +92,8 @@ def _level_sample(data, meta, row, face, lvl, s, t, res):
     b = y - fy
     i0 = int(fx)
     j0 = int(fy)
-    wb = row[_WBITS]
     if wb >= 0:
         scale = 2.0 ** wb
-        half = row[_WROUND]
         a = np.floor(a * scale + half) / scale
         b = np.floor(b * scale + half) / scale
         if a >= 1.0:
@@ -115,18 +102,19 @@ def _level_sample(data, meta, row, face, lvl, s, t, res):
         if b >= 1.0:
             j0 += 1
             b = 0.0
-    x00 = _tap(off, w, h, i0, j0, au, av)
-    x10 = _tap(off, w, h, i0 + 1, j0, au, av)
-    x01 = _tap(off, w, h, i0, j0 + 1, au, av)
-    x11 = _tap(off, w, h, i0 + 1, j0 + 1, au, av)
-    for k in range(4):
-        t00 = _get(data, row, x00, k)
-        t10 = _get(data, row, x10, k)
-        t01 = _get(data, row, x01, k)
-        t11 = _get(data, row, x11, k)
-        top = _lerp(t00, t10, a)
-        bot = _lerp(t01, t11, a)
-        res[k] = _lerp(top, bot, b)
+    x00, o00 = _tap(off, w, h, i0, j0, au, av)
+    x10, o10 = _tap(off, w, h, i0 + 1, j0, au, av)
+    x01, o01 = _tap(off, w, h, i0, j0 + 1, au, av)
+    x11, o11 = _tap(off, w, h, i0 + 1, j0 + 1, au, av)
+    return x00, o00, x10, o10, x01, o01, x11, o11, a, b
+
+
+@njit(cache=True)
+def _state(meta, row):
+    """The per-texture, per-sampler constants of `_sample4`, decoded once."""
+    border = (row[_BR], row[_BR + 1], row[_BR + 2], row[_BR + 3])
+    return (int(row[_FILTER]), int(row[_AU]), int(row[_AV]), row[_WBITS], row[_WROUND], border,
+            int(row[_MIP]), row[_BIAS], meta[0] == 1, meta[2], meta[3] != 0)
 
 
 @njit(cache=True)
@@ -157,38 +145,98 @@ def _face_coords(x, y, z):
 
 
 @njit(cache=True)
-def sample_one(data, meta, row, c0, c1, c2, lod, out4):
-    """Sample one pixel into out4[0:4] (float64)."""
-    if meta[0] == 1:
+def _sample4(data, meta, st, c0, c1, c2, lod):
+    # The whole per-pixel body in one function: helpers taking arrays are not inlined by LLVM
+    # here and cost a call plus refcounting per texel (measured, bench/sampling.py).
+    filt, au, av, wb, half, border = st[0], st[1], st[2], st[3], st[4], st[5]
+    mip, bias, cube, nl, hemi = st[6], st[7], st[8], st[9], st[10]
+    if cube:
         face, s, t = _face_coords(c0, c1, c2)
     else:
         face = 0
         s = c0
         t = c1
-    nl = meta[2]
-    lam = lod + row[_BIAS]
+    lam = lod + bias
     if np.isnan(lam):
         lam = 0.0
-    mip = int(row[_MIP])
+    l0 = 0
+    frac = 0.0
     if mip == 0 or nl == 1:
-        _level_sample(data, meta, row, face, 0, s, t, out4)
+        pass
     elif mip == 1:
         lv = np.floor(lam + 0.5)
         lv = min(max(lv, 0.0), float(nl - 1))
-        _level_sample(data, meta, row, face, int(lv), s, t, out4)
+        l0 = int(lv)
     else:
         lc = min(max(lam, 0.0), float(nl - 1))
         fl = np.floor(lc)
         frac = lc - fl
         l0 = int(fl)
-        _level_sample(data, meta, row, face, l0, s, t, out4)
-        if frac != 0.0:
-            tmp = np.empty(4, dtype=np.float64)
-            _level_sample(data, meta, row, face, min(l0 + 1, nl - 1), s, t, tmp)
-            for k in range(4):
-                out4[k] = _lerp(out4[k], tmp[k], frac)
-    if meta[3] != 0:
-        out4[2] = np.sqrt(max(0.0, 1.0 - out4[0] * out4[0] - out4[1] * out4[1]))
+    nlev = 2 if frac != 0.0 else 1
+    r = border
+    for li in range(nlev):
+        lvl = l0 if li == 0 else min(l0 + 1, nl - 1)
+        # Perf: non-negative indices as unsigned skip numba's wraparound check.
+        base = np.uint64(4 + 3 * (face * nl + lvl))
+        off = meta[base]
+        w = meta[base + np.uint64(1)]
+        h = meta[base + np.uint64(2)]
+        x00, o00, x10, o10, x01, o01, x11, o11, a, b = _taps(off, w, h, s, t, filt, au, av, wb, half)
+        p = np.uint64(x00 * 4)
+        t00 = border if o00 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)], data[p + np.uint64(3)])
+        if filt == 1:
+            val = t00
+        else:
+            p = np.uint64(x10 * 4)
+            t10 = border if o10 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
+                                      data[p + np.uint64(3)])
+            p = np.uint64(x01 * 4)
+            t01 = border if o01 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
+                                      data[p + np.uint64(3)])
+            p = np.uint64(x11 * 4)
+            t11 = border if o11 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
+                                      data[p + np.uint64(3)])
+            val = _lerp4(_lerp4(t00, t10, a), _lerp4(t01, t11, a), b)
+        r = val if li == 0 else _lerp4(r, val, frac)
+    if hemi:
+        return r[0], r[1], np.sqrt(max(0.0, 1.0 - r[0] * r[0] - r[1] * r[1])), r[3]
+    return r
+
+
+@njit(cache=True)
+def sample4(data, meta, row, c0, c1, c2, lod):
+    """Sample one pixel; returns (r, g, b, a) float64 (no allocation).
+
+    Same arguments as `sample_one` without ``out4``. For many pixels with one texture and
+    sampler, `sample_tile` decodes ``meta``/``row`` once.
+    """
+    return _sample4(data, meta, _state(meta, row), c0, c1, c2, lod)
+
+
+@njit(cache=True)
+def sample_one(data, meta, row, c0, c1, c2, lod, out4):
+    """Sample one pixel into out4[0:4] (float64). Kept for callers; see `sample4`/`sample_tile`."""
+    r, g, b, a = sample4(data, meta, row, c0, c1, c2, lod)
+    out4[0] = r
+    out4[1] = g
+    out4[2] = b
+    out4[3] = a
+
+
+@njit(cache=True)
+def sample_tile(data, meta, row, PC, lod, res, m):
+    """Sample pixels 0..m-1: coords PC[0..2, t], lod[t] -> res[0..3, t] (float64).
+
+    The executor's per-TEXLD loop (``PC`` is (>=3, M), ``res`` is (>=4, M)); ``meta``/``row``
+    are decoded once.
+    """
+    st = _state(meta, row)
+    for t in range(m):
+        r, g, b, a = _sample4(data, meta, st, PC[0, t], PC[1, t], PC[2, t], lod[t])
+        res[0, t] = r
+        res[1, t] = g
+        res[2, t] = b
+        res[3, t] = a
 
 
 @njit(cache=True)
@@ -196,12 +244,14 @@ def sample_packed(data, meta, sampler_row, coords, lod, out):
     """Sample N pixels: coords (N, 2|3) float64, lod (N,) float64, out (N, 4) float64."""
     n = coords.shape[0]
     nc = coords.shape[1]
-    o4 = np.empty(4, dtype=np.float64)
+    st = _state(meta, sampler_row)
     for p in range(n):
         c2 = coords[p, 2] if nc > 2 else 0.0
-        sample_one(data, meta, sampler_row, coords[p, 0], coords[p, 1], c2, lod[p], o4)
-        for k in range(4):
-            out[p, k] = o4[k]
+        r, g, b, a = _sample4(data, meta, st, coords[p, 0], coords[p, 1], c2, lod[p])
+        out[p, 0] = r
+        out[p, 1] = g
+        out[p, 2] = b
+        out[p, 3] = a
 
 
 @njit(cache=True)
