@@ -21,8 +21,7 @@ QUAD = [(-1, -1), (-1, 1), (1, -1), (1, 1)]
 
 
 def _device(*a, **k):
-    pytest.importorskip("retrogpu.pipeline.target",
-                        reason="the Device needs render targets (textures area), not landed yet")
+    import retrogpu.pipeline.target  # noqa: F401  (the Device's render targets; must exist)
     return rg.Device(*a, **k)
 
 

@@ -49,7 +49,7 @@ def test_spec_example_parses_and_lowers():
 
 
 def test_facade_dispatches_rc_text():
-    fe = pytest.importorskip("retrogpu.frontend", reason="the asm front end (retrogpu.shader) has not landed")
+    import retrogpu.frontend as fe
     p = fe.shader("!!RC1.0\nout.rgb = col0;\n")
     assert p.isa == "rc"
 
