@@ -145,10 +145,10 @@ def _fixed_code(x, scale, lo, hi, mode, w):
     """Exact rounding of float64 ``x * scale`` to an integer code (a float64), saturated to
     [lo, hi]; mode 0 nearest-even, 1 nearest-up (ties toward +inf), 2 truncate; NaN -> 0;
     ``w`` the tie window in codes (`FixedFormat.tie_window`; 0 = exact ties only).
-    Written without data-dependent branches in the common path (selects, min/max)."""
-    if x != x:
-        return 0.0
-    a = min(abs(x), _BIG)
+    Branch-free (selects only), so loops over it vectorize; a constant ``mode`` folds away."""
+    a = abs(x)
+    nan = a != a
+    a = a if a < _BIG else _BIG  # NaN -> _BIG here; the result is replaced by 0 below
     a = a if a >= _TINY else 0.0
     p = a * scale
     t = _SPLIT * a
@@ -163,17 +163,18 @@ def _fixed_code(x, scale, lo, hi, mode, w):
     else:
         # exact sign: for r >= 0.25, r - 0.5 is exact; for r < 0.25 the sum is negative anyway
         c = r - 0.5
-        d = c + e
-        n = n0 + np.float64(d > 0.0)
+        up = np.float64(c + e > 0.0)
         # a tie: |c + e| <= w, decided exactly (c -+ w is exact for r >= 0.25, w a power of two)
-        if r >= 0.25 and (c - w) + e <= 0.0 and (c + w) + e >= 0.0:  # rare
-            if mode == 0:
-                n = n0 + np.float64((np.int64(n0) & 1) == 1)
-            else:  # ties toward +inf: magnitude up for positives only
-                n = n0 + np.float64(not neg)
-    n = n * (1.0 - 2.0 * np.float64(neg))
-    n = min(max(n, lo), hi)
-    return n + 0.0
+        tie = (r >= 0.25) & ((c - w) + e <= 0.0) & ((c + w) + e >= 0.0)
+        if mode == 0:
+            tie_up = n0 - 2.0 * np.floor(0.5 * n0)  # n0 odd (codes beyond 2**53 saturate anyway)
+        else:  # ties toward +inf: magnitude up for positives only
+            tie_up = 1.0 - np.float64(neg)
+        n = n0 + (tie_up if tie else up)
+    n = -n if neg else n
+    n = lo if n < lo else n
+    n = hi if n > hi else n
+    return 0.0 if nan else n + 0.0
 
 
 @njit(cache=True)
@@ -216,6 +217,44 @@ def _float_round(x, man, emin, emax, mode, denorm, saturate, maxv, minnorm):
 
 
 @njit(cache=True)
+def _float_consts(man, emin, mode, saturate, maxv, minnorm):
+    """Loop invariants of `_float_fast`."""
+    shift = np.int64(52 - man)
+    lowmask = (np.int64(1) << shift) - 1
+    half_m1 = (np.int64(1) << (shift - 1)) - 1
+    ne = np.int64(mode == 0)
+    sub_bits = _f64_bits(minnorm)
+    magic = _bits_f64(np.int64(1023 + emin - man + 52) << 52)  # ulp(magic) = 2**(emin - man)
+    inv_q = _bits_f64(np.int64(1023 - (emin - man)) << 52)
+    q = _bits_f64(np.int64(1023 + (emin - man)) << 52)
+    ovf = maxv if saturate else np.inf
+    return shift, lowmask, half_m1, ne, sub_bits, magic, inv_q, q, ovf
+
+
+@njit(cache=True)
+def _float_fast(x, shift, lowmask, half_m1, ne, sub_bits, magic, inv_q, q, denorm, minnorm, maxv, ovf):
+    """`_float_round` and `_nan64` of one float64 in one branch-free expression (the same bits):
+    the mantissa rounded on the bit pattern, subnormal results by an exact magic-number add (nearest
+    even) or floor (truncate), then flush, overflow, inf and NaN by selects."""
+    u = _f64_bits(x)
+    sign = u & _F64_SIGN
+    ab = u & _F64_ABS
+    b = (ab + ne * (half_m1 + ((ab >> shift) & 1))) & ~lowmask
+    res = _bits_f64(b)
+    a = _bits_f64(ab)
+    sub = ((a + magic) - magic) if ne == 1 else np.floor(a * inv_q) * q
+    res = sub if (denorm and ab < sub_bits) else res
+    res = 0.0 if (not denorm and res < minnorm) else res
+    res = ovf if res > maxv else res
+    rb = _f64_bits(res)
+    nanb = ab & ~lowmask
+    nanb = nanb | ((np.int64(1) << shift) if (nanb & _F64_MAN) == 0 else np.int64(0))
+    rb = ab if ab == _F64_EXP_ALL else rb
+    rb = nanb if ab > _F64_EXP_ALL else rb
+    return _bits_f64(rb | sign)
+
+
+@njit(cache=True)
 def quantize_scalar(x, row):
     """Round one value to the format described by ``row`` (``fmt.kernel_row()``), as float64.
 
@@ -235,12 +274,12 @@ def quantize_scalar(x, row):
         code = _fixed_code(v, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]),
                            row[ROW_TIE_WINDOW])
         return code / row[ROW_SCALE]
-    man = np.int64(row[ROW_MAN_BITS])
-    if v != v:
-        return _nan64(v, man)
-    return _float_round(v, man, np.int64(row[ROW_EMIN]), np.int64(row[ROW_EMAX]), np.int64(row[ROW_ROUNDING]),
-                        row[ROW_DENORMALS] != 0.0, row[ROW_OVERFLOW] != 0.0, row[ROW_MAX_VALUE],
-                        row[ROW_MIN_NORMAL])
+    maxv, minnorm = row[ROW_MAX_VALUE], row[ROW_MIN_NORMAL]
+    shift, lowmask, half_m1, ne, sub_bits, magic, inv_q, q, ovf = _float_consts(
+        np.int64(row[ROW_MAN_BITS]), np.int64(row[ROW_EMIN]), np.int64(row[ROW_ROUNDING]),
+        row[ROW_OVERFLOW] != 0.0, maxv, minnorm)
+    return _float_fast(v, shift, lowmask, half_m1, ne, sub_bits, magic, inv_q, q, row[ROW_DENORMALS] != 0.0,
+                       minnorm, maxv, ovf)
 
 
 # --- loops ------------------------------------------------------------------------------------
@@ -250,9 +289,44 @@ def _loop_fixed(buf, scale, lo, hi, mode, w):
     box = np.empty(1, dtype=buf.dtype)
     box[0] = scale
     s = box[0]  # the scale in the buffer's dtype: float32 tiles divide in float32
-    for i in range(buf.shape[0]):
-        buf[i] = _fixed_code(np.float64(buf[i]), scale, lo, hi, mode, w)
-        buf[i] = buf[i] / s
+    # one loop per rounding mode, the mode a constant inside (branch-free bodies vectorize)
+    if mode == 0:
+        for i in range(buf.shape[0]):
+            buf[i] = _fixed_code(np.float64(buf[i]), scale, lo, hi, 0, w)
+            buf[i] = buf[i] / s
+    elif mode == 1:
+        for i in range(buf.shape[0]):
+            buf[i] = _fixed_code(np.float64(buf[i]), scale, lo, hi, 1, w)
+            buf[i] = buf[i] / s
+    else:
+        for i in range(buf.shape[0]):
+            buf[i] = _fixed_code(np.float64(buf[i]), scale, lo, hi, 2, w)
+            buf[i] = buf[i] / s
+
+
+@njit(cache=True)
+def _loop_float64(buf, man, emin, mode, denorm, saturate, maxv, minnorm):
+    shift, lowmask, half_m1, ne, sub_bits, magic, inv_q, q, ovf = _float_consts(man, emin, mode, saturate, maxv,
+                                                                                  minnorm)
+    # one loop per (rounding, denormals) pair, both constants inside
+    if ne == 1:
+        if denorm:
+            for i in range(buf.shape[0]):
+                buf[i] = _float_fast(np.float64(buf[i]), shift, lowmask, half_m1, 1, sub_bits, magic, inv_q, q, True,
+                                     minnorm, maxv, ovf)
+        else:
+            for i in range(buf.shape[0]):
+                buf[i] = _float_fast(np.float64(buf[i]), shift, lowmask, half_m1, 1, sub_bits, magic, inv_q, q, False,
+                                     minnorm, maxv, ovf)
+    else:
+        if denorm:
+            for i in range(buf.shape[0]):
+                buf[i] = _float_fast(np.float64(buf[i]), shift, lowmask, half_m1, 0, sub_bits, magic, inv_q, q, True,
+                                     minnorm, maxv, ovf)
+        else:
+            for i in range(buf.shape[0]):
+                buf[i] = _float_fast(np.float64(buf[i]), shift, lowmask, half_m1, 0, sub_bits, magic, inv_q, q, False,
+                                     minnorm, maxv, ovf)
 
 
 @njit(cache=True)
@@ -293,6 +367,9 @@ def quantize_inplace(buf, row):
     saturate = row[ROW_OVERFLOW] != 0.0
     if buf.itemsize == 4 and man == 10 and emin == -14 and emax == 15 and mode == 0 and denorm and not saturate:
         _loop_q16(buf)  # IEEE binary16 on float32: the integer fast path
+        return
+    if buf.itemsize == 8:
+        _loop_float64(buf, man, emin, mode, denorm, saturate, row[ROW_MAX_VALUE], row[ROW_MIN_NORMAL])
         return
     _loop_float(buf, man, emin, emax, mode, denorm, saturate, row[ROW_MAX_VALUE], row[ROW_MIN_NORMAL])
 
