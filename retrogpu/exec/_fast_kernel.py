@@ -25,6 +25,9 @@ MIN, MAX, SLT, SGE, CMP, CND, CNDGE = (OPCODE[o] for o in (Op.MIN, Op.MAX, Op.SL
 FRC, ABS, DIVZ, DP2ADD, DP3, DP4 = (OPCODE[o] for o in (Op.FRC, Op.ABS, Op.DIVZ, Op.DP2ADD, Op.DP3, Op.DP4))
 RCP, RSQ, EXP, LOG, POW = (OPCODE[o] for o in (Op.RCP, Op.RSQ, Op.EXP, Op.LOG, Op.POW))
 NRM, SINCOS, CRS, TEXLD, TEXKILL = (OPCODE[o] for o in (Op.NRM, Op.SINCOS, Op.CRS, Op.TEXLD, Op.TEXKILL))
+# Ops MOV..DIVZ compute each channel from the same channel of their sources (_compute relies on it).
+assert [o.name for o in list(Op)[:OPCODE[Op.DIVZ] + 1]] == [
+    "MOV", "ADD", "SUB", "MUL", "MAD", "LRP", "MIN", "MAX", "SLT", "SGE", "CMP", "CND", "CNDGE", "FRC", "ABS", "DIVZ"]
 M_NEG, M_ABS, M_BIAS, M_BX2, M_COMP, M_X2, M_UNSIGNED, M_SAT = (
     MODCODE[m] for m in (SrcMod.NEG, SrcMod.ABS, SrcMod.BIAS, SrcMod.BX2, SrcMod.COMP, SrcMod.X2,
                          SrcMod.UNSIGNED, SrcMod.SAT))
@@ -60,16 +63,20 @@ def _trig(x, sine):
 
 
 @njit(cache=True)
-def _fetch(code, i, si, R, S, m):
+def _fetch(code, i, si, R, S, m, need):
     base = C_SRC + si * SRC_W
     slot = code[i, base]
     for c in range(4):
+        if not (need >> c) & 1:
+            continue
         sc = code[i, base + 1 + c]
         for t in range(m):
             S[si, c, t] = R[slot, sc, t]
     for mi in range(code[i, base + 5]):
         md = code[i, base + 6 + mi]
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             if md == M_NEG:
                 for t in range(m):
                     S[si, c, t] = -S[si, c, t]
@@ -98,7 +105,7 @@ def _fetch(code, i, si, R, S, m):
 
 
 @njit(cache=True)
-def _texld(code, i, S, res, m, tdata, tmeta, toff, moff, srow, tsize, PC, lod, o4):
+def _texld(code, i, S, res, m, tdata, tmeta, toff, moff, srow, tsize, PC, lod, o4, wm):
     s = code[i, C_SMP]
     k = code[i, C_PROJ]
     for t in range(m):
@@ -147,83 +154,120 @@ def _texld(code, i, S, res, m, tdata, tmeta, toff, moff, srow, tsize, PC, lod, o
     for t in range(m):
         sample_one(data, meta, row, PC[0, t], PC[1, t], PC[2, t], lod[t], o4)
         for c in range(4):
-            res[c, t] = o4[c]
+            if (wm >> c) & 1:
+                res[c, t] = o4[c]
 
 
 @njit(cache=True)
 def _compute(code, fpar, i, R, S, res, m, live, tdata, tmeta, toff, moff, srow, tsize, PC, lod, o4):
+    # Only the written channels of res are computed (res may be the destination register itself:
+    # other channels must stay untouched); per-channel ops fetch only those channels too.
     op = code[i, C_OP]
     zm = code[i, C_ZMUL] != 0
+    wm = code[i, C_MASK] if code[i, C_DST] >= 0 else 15
+    need = wm if op <= DIVZ else 15
     for si in range(code[i, C_NSRC]):
-        _fetch(code, i, si, R, S, m)
+        _fetch(code, i, si, R, S, m, need)
     if op == MOV:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 res[c, t] = S[0, c, t]
     elif op == ADD:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 res[c, t] = S[0, c, t] + S[1, c, t]
     elif op == SUB:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 res[c, t] = S[0, c, t] - S[1, c, t]
     elif op == MUL:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 res[c, t] = _prod(S[0, c, t], S[1, c, t], zm)
     elif op == MAD:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 res[c, t] = _prod(S[0, c, t], S[1, c, t], zm) + S[2, c, t]
     elif op == LRP:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 a = S[0, c, t]
                 res[c, t] = _prod(a, S[1, c, t], zm) + _prod(1.0 - a, S[2, c, t], zm)
     elif op == MIN:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 a = S[0, c, t]
                 b = S[1, c, t]
                 res[c, t] = a if a < b else b
     elif op == MAX:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 a = S[0, c, t]
                 b = S[1, c, t]
                 res[c, t] = a if a > b else b
     elif op == SLT:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 res[c, t] = 1.0 if S[0, c, t] < S[1, c, t] else 0.0
     elif op == SGE:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 res[c, t] = 1.0 if S[0, c, t] >= S[1, c, t] else 0.0
     elif op == CMP:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 res[c, t] = S[1, c, t] if S[0, c, t] >= 0.0 else S[2, c, t]
     elif op == CND:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 res[c, t] = S[1, c, t] if S[0, c, t] > 0.5 else S[2, c, t]
     elif op == CNDGE:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 res[c, t] = S[1, c, t] if S[0, c, t] >= 0.5 else S[2, c, t]
     elif op == FRC:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 a = S[0, c, t]
                 res[c, t] = a - np.floor(a)
     elif op == ABS:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 res[c, t] = abs(S[0, c, t])
     elif op == DIVZ:
         for c in range(4):
+            if not (need >> c) & 1:
+                continue
             for t in range(m):
                 b = S[1, c, t]
                 res[c, t] = 1.0 if b == 0.0 else S[0, c, t] / b
@@ -237,7 +281,8 @@ def _compute(code, fpar, i, R, S, res, m, live, tdata, tmeta, toff, moff, srow, 
                 if op == DP4:
                     d = d + _prod(S[0, 3, t], S[1, 3, t], zm)
             for c in range(4):
-                res[c, t] = d
+                if (wm >> c) & 1:
+                    res[c, t] = d
     elif op == RCP or op == RSQ or op == LOG or op == EXP or op == POW:
         z = fpar[i, F_ATZERO]
         for t in range(m):
@@ -253,31 +298,41 @@ def _compute(code, fpar, i, R, S, res, m, live, tdata, tmeta, toff, moff, srow, 
             else:
                 d = abs(x) ** S[1, 0, t]
             for c in range(4):
-                res[c, t] = d
+                if (wm >> c) & 1:
+                    res[c, t] = d
     elif op == NRM:
         z = fpar[i, F_ATZERO]
         for t in range(m):
             f = S[0, 0, t] * S[0, 0, t] + S[0, 1, t] * S[0, 1, t] + S[0, 2, t] * S[0, 2, t]
             k = 1.0 / math.sqrt(f) if f != 0.0 else z
             for c in range(4):
-                res[c, t] = S[0, c, t] * k
+                if (wm >> c) & 1:
+                    res[c, t] = S[0, c, t] * k
     elif op == SINCOS:
         ds = code[i, C_DST]
         for t in range(m):
             x = S[0, 0, t]
-            res[0, t] = _trig(x, False)
-            res[1, t] = _trig(x, True)
-            res[2, t] = R[ds, 2, t]
-            res[3, t] = R[ds, 3, t]
+            if wm & 1:
+                res[0, t] = _trig(x, False)
+            if wm & 2:
+                res[1, t] = _trig(x, True)
+            if wm & 4:
+                res[2, t] = R[ds, 2, t]
+            if wm & 8:
+                res[3, t] = R[ds, 3, t]
     elif op == CRS:
         ds = code[i, C_DST]
         for t in range(m):
-            res[0, t] = S[0, 1, t] * S[1, 2, t] - S[0, 2, t] * S[1, 1, t]
-            res[1, t] = S[0, 2, t] * S[1, 0, t] - S[0, 0, t] * S[1, 2, t]
-            res[2, t] = S[0, 0, t] * S[1, 1, t] - S[0, 1, t] * S[1, 0, t]
-            res[3, t] = R[ds, 3, t]
+            if wm & 1:
+                res[0, t] = S[0, 1, t] * S[1, 2, t] - S[0, 2, t] * S[1, 1, t]
+            if wm & 2:
+                res[1, t] = S[0, 2, t] * S[1, 0, t] - S[0, 0, t] * S[1, 2, t]
+            if wm & 4:
+                res[2, t] = S[0, 0, t] * S[1, 1, t] - S[0, 1, t] * S[1, 0, t]
+            if wm & 8:
+                res[3, t] = R[ds, 3, t]
     elif op == TEXLD:
-        _texld(code, i, S, res, m, tdata, tmeta, toff, moff, srow, tsize, PC, lod, o4)
+        _texld(code, i, S, res, m, tdata, tmeta, toff, moff, srow, tsize, PC, lod, o4, wm)
     elif op == TEXKILL:
         km = code[i, C_KILL]
         for t in range(m):
@@ -330,18 +385,25 @@ def _tile(code, fpar, rows, attrs, uni, n_attr, n_uni, n_slots, tdata, tmeta, to
         live[t] = 1
     nb = 0
     for i in range(code.shape[0]):
-        res = ST[nb]
+        ds = code[i, C_DST]
+        # The only writer of its bundle, and the bundle's last instruction: its sources are
+        # already fetched, so it writes the destination register directly (no staging copy).
+        direct = ds >= 0 and nb == 0 and code[i, C_END] != 0
+        res = R[ds] if direct else ST[nb]
         mi = 1 if code[i, C_UNI] != 0 else m
         _compute(code, fpar, i, R, S, res, mi, live, tdata, tmeta, toff, moff, srow, tsize, PC, lod, o4)
-        if code[i, C_DST] >= 0:
+        if ds >= 0:
             _dst(code, fpar, i, res, rows, mi, exact)
             if mi == 1:
+                mask = code[i, C_MASK]
                 for c in range(4):
-                    v = res[c, 0]
-                    for t in range(1, m):
-                        res[c, t] = v
-            stage_instr[nb] = i
-            nb += 1
+                    if (mask >> c) & 1:
+                        v = res[c, 0]
+                        for t in range(1, m):
+                            res[c, t] = v
+            if not direct:
+                stage_instr[nb] = i
+                nb += 1
         if code[i, C_END] != 0:
             for j in range(nb):
                 ii = stage_instr[j]
