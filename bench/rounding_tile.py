@@ -114,6 +114,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--baseline", default=BASELINE, help="git revision to compare with, or 'none'")
     ap.add_argument("--nan", action="store_true", help="1 %% NaN in every tile")
+    ap.add_argument("--formats", default=",".join(ALL), help="comma-separated names (default: all)")
     args = ap.parse_args(argv)
     variants = {"now": make_drivers(kernels)}
     if args.baseline != "none":
@@ -130,7 +131,8 @@ def main(argv=None) -> int:
     if "before" in variants:
         head += f" {'inplace x':>10}"
     print(head + "  bit-exact")
-    for name, fmt in ALL.items():
+    for name in args.formats.split(","):
+        fmt = ALL[name]
         src = tile_data(fmt, rng, args.nan)
         row = fmt.kernel_row()
         ref = fmt._reference_quantize(src)

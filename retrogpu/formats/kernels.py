@@ -166,11 +166,12 @@ def _fixed_code(x, scale, lo, hi, mode, w):
         up = np.float64(c + e > 0.0)
         # a tie: |c + e| <= w, decided exactly (c -+ w is exact for r >= 0.25, w a power of two)
         tie = (r >= 0.25) & ((c - w) + e <= 0.0) & ((c + w) + e >= 0.0)
-        if mode == 0:
-            tie_up = n0 - 2.0 * np.floor(0.5 * n0)  # n0 odd (codes beyond 2**53 saturate anyway)
-        else:  # ties toward +inf: magnitude up for positives only
-            tie_up = 1.0 - np.float64(neg)
-        n = n0 + (tie_up if tie else up)
+        n = n0 + up
+        if tie:  # rare; a select in vectorized loops
+            if mode == 0:
+                n = n0 + (n0 - 2.0 * np.floor(0.5 * n0))  # up when n0 is odd (beyond 2**53: saturated)
+            else:  # ties toward +inf: magnitude up for positives only
+                n = n0 + (1.0 - np.float64(neg))
     n = -n if neg else n
     n = lo if n < lo else n
     n = hi if n > hi else n
@@ -274,12 +275,14 @@ def quantize_scalar(x, row):
         code = _fixed_code(v, row[ROW_SCALE], row[ROW_LO], row[ROW_HI], np.int64(row[ROW_ROUNDING]),
                            row[ROW_TIE_WINDOW])
         return code / row[ROW_SCALE]
-    maxv, minnorm = row[ROW_MAX_VALUE], row[ROW_MIN_NORMAL]
-    shift, lowmask, half_m1, ne, sub_bits, magic, inv_q, q, ovf = _float_consts(
-        np.int64(row[ROW_MAN_BITS]), np.int64(row[ROW_EMIN]), np.int64(row[ROW_ROUNDING]),
-        row[ROW_OVERFLOW] != 0.0, maxv, minnorm)
-    return _float_fast(v, shift, lowmask, half_m1, ne, sub_bits, magic, inv_q, q, row[ROW_DENORMALS] != 0.0,
-                       minnorm, maxv, ovf)
+    # one value: the branchy version is faster (predictable branches skip the work); tiles use
+    # the branch-free `_float_fast` (bench/rounding_tile.py)
+    man = np.int64(row[ROW_MAN_BITS])
+    if v != v:
+        return _nan64(v, man)
+    return _float_round(v, man, np.int64(row[ROW_EMIN]), np.int64(row[ROW_EMAX]), np.int64(row[ROW_ROUNDING]),
+                        row[ROW_DENORMALS] != 0.0, row[ROW_OVERFLOW] != 0.0, row[ROW_MAX_VALUE],
+                        row[ROW_MIN_NORMAL])
 
 
 # --- loops ------------------------------------------------------------------------------------
