@@ -14,7 +14,7 @@ from numba import njit, prange
 
 from ..formats.kernels import quantize_inplace
 from ..ir.ops import Op, SrcMod
-from ..texture.fast import _face_coords, sample_one
+from ..texture.fast import _face_coords, sample4, sample_tile
 from .fast import (C_BIAS, C_NOQ, C_SHIFT, C_UNI, C_DST, C_END, C_FMT, C_KILL, C_MASK, C_NSRC, C_OP, C_PROJ, C_SAT, C_SMP, C_SRC,
                    C_ZMUL, F_ATZERO, F_BIAS, F_SCALE, MAX_BUNDLE, MODCODE, OPCODE, SRC_W)
 
@@ -125,21 +125,19 @@ def _texld(code, i, S, res, m, tdata, tmeta, toff, moff, srow, tsize, PC, lod, o
         h = tsize[s, 1]
         cube = meta[0] == 1
         for q0 in range(0, m, 4):
-            ss = np.empty(3)
-            tt = np.empty(3)
-            for j in range(3):
-                p = q0 + j
-                if cube:
-                    f, a, b = _face_coords(PC[0, p], PC[1, p], PC[2, p])
-                    ss[j] = a
-                    tt[j] = b
-                else:
-                    ss[j] = PC[0, p]
-                    tt[j] = PC[1, p]
-            dx0 = (ss[1] - ss[0]) * w
-            dx1 = (tt[1] - tt[0]) * h
-            dy0 = (ss[2] - ss[0]) * w
-            dy1 = (tt[2] - tt[0]) * h
+            # corners 0, 1 (right), 2 (below) of the quad; scalars, no per-quad allocation
+            if cube:
+                f0, s0, t0 = _face_coords(PC[0, q0], PC[1, q0], PC[2, q0])
+                f1, s1, t1 = _face_coords(PC[0, q0 + 1], PC[1, q0 + 1], PC[2, q0 + 1])
+                f2, s2, t2 = _face_coords(PC[0, q0 + 2], PC[1, q0 + 2], PC[2, q0 + 2])
+            else:
+                s0, t0 = PC[0, q0], PC[1, q0]
+                s1, t1 = PC[0, q0 + 1], PC[1, q0 + 1]
+                s2, t2 = PC[0, q0 + 2], PC[1, q0 + 2]
+            dx0 = (s1 - s0) * w
+            dx1 = (t1 - t0) * h
+            dy0 = (s2 - s0) * w
+            dy1 = (t2 - t0) * h
             rx = math.sqrt(dx0 * dx0 + dx1 * dx1)
             ry = math.sqrt(dy0 * dy0 + dy1 * dy1)
             r = rx if (rx > ry or rx != rx) else ry
@@ -151,11 +149,19 @@ def _texld(code, i, S, res, m, tdata, tmeta, toff, moff, srow, tsize, PC, lod, o
     if code[i, C_BIAS] != 0:
         for t in range(m):
             lod[t] = lod[t] + S[0, 3, t]
-    for t in range(m):
-        sample_one(data, meta, row, PC[0, t], PC[1, t], PC[2, t], lod[t], o4)
-        for c in range(4):
-            if (wm >> c) & 1:
-                res[c, t] = o4[c]
+    if wm == 15:
+        sample_tile(data, meta, row, PC, lod, res, m)
+    else:
+        for t in range(m):
+            r, g, b, a = sample4(data, meta, row, PC[0, t], PC[1, t], PC[2, t], lod[t])
+            if wm & 1:
+                res[0, t] = r
+            if wm & 2:
+                res[1, t] = g
+            if wm & 4:
+                res[2, t] = b
+            if wm & 8:
+                res[3, t] = a
 
 
 @njit(cache=True)
