@@ -35,8 +35,8 @@ from .base import (KIND_FIXED, ROW_DENORMALS, ROW_EMAX, ROW_EMIN, ROW_HI, ROW_KI
 __all__ = ["ROW_LEN", "quantize_scalar", "quantize_inplace", "quantize_array", "encode_array", "decode_array",
            "q16", "q16_array"]
 
-# Exact-product constants (see `retrogpu.formats.fixed`).
-_SPLIT = 134217729.0  # 2**27 + 1, Veltkamp's split for float64
+# Range constants of the exact product (see `retrogpu.formats.fixed`, which forms it with
+# Dekker's split; the kernels use an FMA, the same exact pair).
 _BIG = 2.0**60
 _TINY = 2.0**-60
 
@@ -101,6 +101,18 @@ def _bits_f32(typingctx, u):
     return types.float32(types.int32), codegen
 
 
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a * b + c with one rounding (llvm.fma: the FMA instruction, or libm's exact fma without one)."""
+    if not (a == b == c == types.float64):
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.fma(*args)
+
+    return types.float64(types.float64, types.float64, types.float64), codegen
+
+
 # --- NaN payloads -----------------------------------------------------------------------------
 
 @njit(cache=True)
@@ -151,10 +163,7 @@ def _fixed_code(x, scale, lo, hi, mode, w):
     a = a if a < _BIG else _BIG  # NaN -> _BIG here; the result is replaced by 0 below
     a = a if a >= _TINY else 0.0
     p = a * scale
-    t = _SPLIT * a
-    ah = t - (t - a)
-    al = a - ah
-    e = (ah * scale - p) + al * scale  # p + e == a * scale exactly
+    e = _fma(a, scale, -p)  # p + e == a * scale exactly (no underflow: a >= 2**-60, scale >= 1)
     n0 = np.floor(p)
     r = p - n0  # exact
     neg = x < 0.0
