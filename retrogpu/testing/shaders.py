@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from hypothesis import strategies as st
 
+from ..asm import tables as T
 from ..asm.disasm import format_float
 
 _CONSTS = (0.0, -0.0, 1.0, -1.0, 0.5, -0.5, 0.25, 0.75, 128 / 255, 127 / 255, 1 / 255, 0.125,
@@ -246,6 +247,7 @@ def _ps14(draw, textures, samplers, dims, trans, coissue, kill, max_arith):
             full.add(d)
 
     selector = {}
+    dz_uses = [0]                     # at most two _dz reads in a shader [DOC texld ps_1_4]
 
     def pick_sel(coord, options):
         """Every read of one t# uses the same .xyz/.xyw selector [DOC texld ps_1_4]."""
@@ -273,7 +275,8 @@ def _ps14(draw, textures, samplers, dims, trans, coissue, kill, max_arith):
                 used.add(m)
                 if phase == 2 and xyz1 and draw(st.booleans()):
                     coord = f"r{draw(st.sampled_from(sorted(xyz1)))}"
-                    sel = draw(st.sampled_from(["", ".xyz", "_dz", "_dz.xyz"]))
+                    sel = draw(st.sampled_from(["", ".xyz"] + (["_dz", "_dz.xyz"] if dz_uses[0] < 2 else [])))
+                    dz_uses[0] += sel.startswith("_dz")
                     lines.append(f"texld r{m}, {coord}{sel}")
                 else:
                     sel = pick_sel(coord, ["", ".xyz", ".xyw", "_dw.xyw"])
@@ -402,13 +405,22 @@ def _ps20(draw, textures, samplers, dims, trans, coissue, kill, max_arith):
              "min": 2, "max": 2, "cmp": 3, "frc": 1, "abs": 1, "dp2add": 3, "crs": 2, "rcp": 1,
              "rsq": 1, "exp": 1, "log": 1, "pow": 2, "nrm": 1}
     n = draw(st.integers(1, 12 if max_arith is None else max(1, max_arith)))
+    # Arithmetic slots by the validator's costs (sincos 8, nrm/pow 3, m4x4 4, ...); two stay free
+    # for the closing movs.
+    slots_left = T.SLOTS[T.V20][1] - 2
+
+    def cost(o):
+        return T.row_for(o, T.V20).cost(T.V20)
     sw20 = ["xyzw", "xxxx", "yyyy", "zzzz", "wwww", "yzxw", "zxyw", "wzyx"]
     rep = ["xxxx", "yyyy", "zzzz", "wwww"]
     ports = {"r": 3, "c": 2, "t": 1, "v": 1}
     for k in range(n):
         pool = [("r", f"r{i}") for i in sorted(full)] + [("c", f"c{i}") for i in cidx] + \
             [("v", f"v{i}") for i in vs] + [("t", f"t{t}") for t, m in tmasks.items() if m == "xyzw"]
-        op = draw(st.sampled_from(ops))
+        fit = [o for o in ops if cost(o) <= slots_left]
+        if not fit:
+            break
+        op = draw(st.sampled_from(fit))
         d = 0 if not full else draw(st.integers(0, 11))
         msk = "xyzw" if not full else draw(st.sampled_from(_SUBSETS))
         rows = {"m3x2": 2, "m3x3": 3, "m4x4": 4}.get(op, 0)
@@ -418,6 +430,7 @@ def _ps20(draw, textures, samplers, dims, trans, coissue, kill, max_arith):
             sw = draw(st.sampled_from(sw20))
             neg = draw(st.sampled_from(["", "neg"]))
             lines.append(f"{op} r{d}{_mask('xyzw'[:rows])}, {_src(name, sw, neg)}, c{cidx[0]}")
+            slots_left -= cost(op)
             write(d, "xyzw"[:rows], level.get(int(name[1:]), 0) if f == "r" else 0)
             continue
         if op == "sincos" and full and len(cidx) >= 2 and vec:
@@ -425,6 +438,7 @@ def _ps20(draw, textures, samplers, dims, trans, coissue, kill, max_arith):
             msk = draw(st.sampled_from(["x", "y", "xy"]))
             lines.append(f"sincos r{d}{_mask(msk)}, {_src(name, draw(st.sampled_from(rep)))}, "
                          f"c{cidx[0]}, c{cidx[1]}")
+            slots_left -= cost(op)
             write(d, msk, level.get(int(name[1:]), 0) if f == "r" else 0)
             continue
         if rows or op == "sincos" or (op == "crs" and not full):
@@ -443,6 +457,7 @@ def _ps20(draw, textures, samplers, dims, trans, coissue, kill, max_arith):
         sat = "" if op == "frc" else draw(st.sampled_from(["", "_sat"]))
         pp = draw(st.sampled_from(["", "_pp"]))
         lines.append(f"{op}{sat}{pp} r{d}{_mask(msk)}, " + ", ".join(srcs))
+        slots_left -= cost(op)
         lvl = max([level.get(int(nm[1:]), 0) for f, nm in picks if f == "r"] + [0])
         write(d, msk, lvl)
     if 0 not in full and not full:

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, reject, strategies as st
+from hypothesis import given, strategies as st
 
 import retrogpu as rg
 from retrogpu.exec import fast, reference
@@ -56,11 +56,7 @@ def test_fast_equals_reference_on_generated_programs(data, seed):
     name = data.draw(st.sampled_from(PROFILE_NAMES), label="profile")
     prof = PROFILES[name]
     text = data.draw(_program_strategy(prof), label="listing")
-    try:
-        parsed = rg.shader(text)
-    except rg.ShaderError:
-        # The strategy's own bug (asm area), reported there; not an executor property.
-        reject()
+    parsed = rg.shader(text)          # the strategy draws valid listings: a ShaderError fails
     prog = assign_formats(parsed, prof, TEXTURES)
     _same(prog, make_inputs(n=16, seed=seed, textures=TEXTURES, samplers=SAMPLERS))
 
