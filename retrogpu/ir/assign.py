@@ -241,7 +241,7 @@ def assign_formats(program: Program, profile, texture_signature=None) -> Program
             elif unit == "final":
                 fmt = prof.format("combiner_final")
             elif unit == "product":
-                fmt = prof.format("combiner_product") or alu_fmt()
+                fmt = prof.format("combiner_product") or exact_product_format(prof, alu_fmt())
             elif unit == "tex":
                 fmt = texel_format(sig.get(ins.attr("sampler", 0)), prof)
             else:
@@ -269,6 +269,35 @@ def assign_formats(program: Program, profile, texture_signature=None) -> Program
     from .check import check_program
     check_program(result, assigned=True)
     return result
+
+
+def exact_product_format(profile, combiner_fmt):
+    """The format an AB/CD product is kept in when ``profile.combiner_product`` is None.
+
+    None means the products are not rounded before the sum/mux. Every combiner input is a code of
+    the combiner or colour-interpolator format (texels and constants are converted to the
+    combiner format before a combiner reads them), and the input mappings keep them on the grid
+    ``1/(2*scale)`` (half-bias), so each product (and a DP3 of three) is an integer multiple of
+    ``1/(2*scale)**2``: a fixed-point format of that scale holds every product exactly, and its
+    rounding only removes float64 representation noise. Unverified: hardware behaviour (spec
+    notes Ambiguity 2). Limitation: for floating-point combiner or interpolator formats no
+    registered format holds the exact product; the products then round to FP32.
+    """
+    import math
+    from ..formats import FP32
+    from ..formats.fixed import FixedFormat
+    feeds = [combiner_fmt, profile.format("color_interp")]
+    if not all(isinstance(f, FixedFormat) for f in feeds):
+        return FP32
+    grid = 2 * math.lcm(*(f.scale for f in feeds))          # half-bias halves the step
+    magnitude = max(max(-f.lo, f.hi) / f.scale for f in feeds + [combiner_fmt])
+    scale = grid * grid
+    hi = math.ceil(3 * (2 * magnitude + 1) ** 2 * scale)     # |DP3| of expanded inputs, with margin
+    bits = hi.bit_length() + 1
+    if scale >= 2**24 or bits > 24:
+        return FP32
+    return FixedFormat(f"{combiner_fmt.name}_PRODUCT", bits=bits, scale=scale, lo=-hi, hi=hi,
+                       notes="AB/CD products of combiner codes, held exactly (combiner_product=None)")
 
 
 def describe_units() -> dict:
