@@ -44,7 +44,9 @@ FIELD_DOCS = {
     "alu_ps20_pp": "format of ps_2_0 `_pp` writes",
     "combiner": "format of register-combiner / D3D7 stage writes",
     "combiner_final": "format of the final combiner's output",
-    "combiner_product": "format the AB/CD products round to before the sum (lowering writes them with unit='product')",
+    "combiner_product": "format the AB/CD products round to before the sum/mux (lowering writes them with "
+                        "unit='product'); None: not rounded, kept exact in their SCRATCH registers "
+                        "(ir.assign.exact_product_format)",
     "texaddr": "format of texture-address-unit results (texm3x2/3x3 dots, texbem offsets, texcoord)",
     "texcoord": "format texture coordinates are interpolated in",
     "color_interp": "format colour interpolants v0/v1 are interpolated in (always saturated)",
@@ -270,7 +272,8 @@ REFRAST = _profile(
         **{k: "emulator choice: FP32 everywhere (the reference rasterizer computes in float32)" for k in
            ("alu_ps1x", "alu_ps14", "alu_ps20", "alu_ps20_pp", "combiner", "combiner_final", "texaddr",
             "color_interp", "constants_ps1x", "constants_ps20")},
-        "combiner_product": "emulator choice: products not rounded separately",
+        "combiner_product": "emulator choice: None, AB/CD products not rounded before the sum/mux "
+                            "(limitation: with FP32 combiner inputs they round to FP32, see exact_product_format)",
         "max_pixel_shader_value": "Unverified: refrast's MaxPixelShaderValue; translators do not clamp temporaries",
         "signed_convention": "Ambiguity 12: D3D9-generic profiles decode SNORM as max(n/127, -1)",
     },
@@ -291,7 +294,8 @@ NV20 = _profile(
         "alu_ps14": "not run (ps_1_4 needs R200)", "alu_ps20": "not run", "alu_ps20_pp": "not run",
         "combiner": "DOC NV_register_combiners / NV_texture_shader: 9-bit signed fixed point n/255",
         "combiner_final": "Unverified: final combiner output at the 9-bit combiner precision",
-        "combiner_product": "Unverified: AB/CD products not rounded before the sum (Ambiguity 2)",
+        "combiner_product": "Unverified: None, AB/CD products not rounded before the sum/mux: kept exact "
+                            "in their SCRATCH registers (Ambiguity 2)",
         "texaddr": "DOC NV_texture_shader: dot-product and offset math is floating point (FP32 Unverified)",
         "color_interp": "DOC D3D8: v# iterated at low precision, saturated; 8-bit Unverified",
         "constants_ps1x": "DOC NV_register_combiners: constants are 8-bit colours; signed ps_1_x constants at 9 bits Unverified",
@@ -327,7 +331,8 @@ R200 = _profile(
         "alu_ps14": "DOC ATI_fragment_shader: range [-8, 8]; bit width Unverified (R200_FIXED)",
         "alu_ps20": "not run", "alu_ps20_pp": "not run",
         "combiner": "Unverified: fixed-function stages on the same fixed-point ALU",
-        "combiner_final": "Unverified", "combiner_product": "Unverified: not rounded separately",
+        "combiner_final": "Unverified", "combiner_product": "Unverified: None, products not rounded before the "
+        "sum/mux; limitation: held in FP32 (no registered format holds R200_FIXED x UNORM8 products exactly)",
         "texaddr": "Unverified: texture-coordinate math in FP32",
         "color_interp": "DOC D3D8: v# saturated; 8-bit Unverified",
         "constants_ps1x": "DOC D3D8: c# in [-1, 1], held in the ALU format (Unverified)",
@@ -356,7 +361,8 @@ NV30 = _profile(
         "alu_ps20": "DOC Cg ps_2_0 profile: float is IEEE fp32 (denormals flushed, NV_fragment_program)",
         "alu_ps20_pp": "DOC Cg ps_2_0 profile / NV_fragment_program: _pp runs at fp16 s10e5",
         "combiner": "FOLK: combiners on fx12", "combiner_final": "FOLK: fx12",
-        "combiner_product": "Unverified: not rounded separately",
+        "combiner_product": "Unverified: None, products not rounded before the sum/mux; limitation: held "
+                            "in FP32 (no registered format holds FX12 x UNORM8 products exactly)",
         "texaddr": "DOC NV_texture_shader: floating-point math (FP32)",
         "color_interp": "DOC D3D9: v# at least 8-bit [0, 1]; 8 bits Unverified",
         "constants_ps1x": "FOLK: fx12", "constants_ps20": "DOC NV_fragment_program: fp32 constants",
