@@ -75,7 +75,7 @@ def _lerp4(p, q, w):
     return _lerp(p[0], q[0], w), _lerp(p[1], q[1], w), _lerp(p[2], q[2], w), _lerp(p[3], q[3], w)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _taps(off, w, h, s, t, filt, au, av, wb, half):
     # Scalars only (no array argument, so no per-call refcounting): the four taps of one level
     # as (index, border?) pairs and the weights a, b. Point: four times the same tap, a = b = 0.
@@ -144,59 +144,119 @@ def _face_coords(x, y, z):
     return face, 0.5, 0.5
 
 
-@njit(cache=True)
-def _sample4(data, meta, st, c0, c1, c2, lod):
-    # The whole per-pixel body in one function: helpers taking arrays are not inlined by LLVM
-    # here and cost a call plus refcounting per texel (measured, bench/sampling.py).
-    filt, au, av, wb, half, border = st[0], st[1], st[2], st[3], st[4], st[5]
-    mip, bias, cube, nl, hemi = st[6], st[7], st[8], st[9], st[10]
+@njit(cache=True, inline="always")
+def _coords(cube, x, y, z):
     if cube:
-        face, s, t = _face_coords(c0, c1, c2)
-    else:
-        face = 0
-        s = c0
-        t = c1
+        return _face_coords(x, y, z)
+    return 0, x, y
+
+
+@njit(cache=True, inline="always")
+def _levels(mip, nl, bias, lod):
+    # (first level, weight of the next one, number of levels read)
     lam = lod + bias
     if np.isnan(lam):
         lam = 0.0
-    l0 = 0
-    frac = 0.0
     if mip == 0 or nl == 1:
-        pass
-    elif mip == 1:
+        return 0, 0.0, 1
+    if mip == 1:
         lv = np.floor(lam + 0.5)
         lv = min(max(lv, 0.0), float(nl - 1))
-        l0 = int(lv)
-    else:
-        lc = min(max(lam, 0.0), float(nl - 1))
-        fl = np.floor(lc)
-        frac = lc - fl
-        l0 = int(fl)
-    nlev = 2 if frac != 0.0 else 1
+        return int(lv), 0.0, 1
+    lc = min(max(lam, 0.0), float(nl - 1))
+    fl = np.floor(lc)
+    frac = lc - fl
+    return int(fl), frac, 2 if frac != 0.0 else 1
+
+
+@njit(cache=True)
+def _run(data, meta, st, PC, lod, res, m, nc, single, c0, c1, c2, lod0):
+    # The whole per-pixel body inside the pixel loop of one function. Perf: numba increfs array
+    # arguments on entry of every call and an inlined helper increfs them per iteration (atomic
+    # ops, measured ~35 % of the time in bench/sampling.py), so no helper here takes an array.
+    # single: one pixel from (c0, c1, c2, lod0) into res[:, 0] (PC and lod unread).
+    filt, au, av, wb, half, border = st[0], st[1], st[2], st[3], st[4], st[5]
+    mip, bias, cube, nl, hemi = st[6], st[7], st[8], st[9], st[10]
+    for q in range(m):
+        if single:
+            x, y, z, lq = c0, c1, c2, lod0
+        else:
+            x = PC[0, q]
+            y = PC[1, q]
+            z = PC[2, q] if nc > 2 else 0.0
+            lq = lod[q]
+        face, s, t = _coords(cube, x, y, z)
+        l0, frac, nlev = _levels(mip, nl, bias, lq)
+        r = border
+        for li in range(nlev):
+            lvl = l0 if li == 0 else min(l0 + 1, nl - 1)
+            # Perf: non-negative indices as unsigned skip numba's wraparound check.
+            base = np.uint64(4 + 3 * (face * nl + lvl))
+            off = meta[base]
+            w = meta[base + np.uint64(1)]
+            h = meta[base + np.uint64(2)]
+            x00, o00, x10, o10, x01, o01, x11, o11, a, b = _taps(off, w, h, s, t, filt, au, av, wb, half)
+            p = np.uint64(x00 * 4)
+            t00 = border if o00 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
+                                      data[p + np.uint64(3)])
+            if filt == 1:
+                val = t00
+            else:
+                p = np.uint64(x10 * 4)
+                t10 = border if o10 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
+                                          data[p + np.uint64(3)])
+                p = np.uint64(x01 * 4)
+                t01 = border if o01 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
+                                          data[p + np.uint64(3)])
+                p = np.uint64(x11 * 4)
+                t11 = border if o11 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
+                                          data[p + np.uint64(3)])
+                val = _lerp4(_lerp4(t00, t10, a), _lerp4(t01, t11, a), b)
+            r = val if li == 0 else _lerp4(r, val, frac)
+        if hemi:
+            res[0, q] = r[0]
+            res[1, q] = r[1]
+            res[2, q] = np.sqrt(max(0.0, 1.0 - r[0] * r[0] - r[1] * r[1]))
+            res[3, q] = r[3]
+        else:
+            res[0, q] = r[0]
+            res[1, q] = r[1]
+            res[2, q] = r[2]
+            res[3, q] = r[3]
+
+
+@njit(cache=True)
+def sample4(data, meta, row, c0, c1, c2, lod):
+    """Sample one pixel; returns (r, g, b, a) float64, allocation-free.
+
+    Same values as `sample_tile`; per call it decodes ``meta``/``row`` and pays numba's
+    refcounting of the array arguments, so prefer `sample_tile` for whole tiles.
+    """
+    st = _state(meta, row)
+    filt, au, av, wb, half, border = st[0], st[1], st[2], st[3], st[4], st[5]
+    nl, hemi = st[9], st[10]
+    face, s, t = _coords(st[8], c0, c1, c2)
+    l0, frac, nlev = _levels(st[6], nl, st[7], lod)
     r = border
     for li in range(nlev):
         lvl = l0 if li == 0 else min(l0 + 1, nl - 1)
-        # Perf: non-negative indices as unsigned skip numba's wraparound check.
         base = np.uint64(4 + 3 * (face * nl + lvl))
-        off = meta[base]
-        w = meta[base + np.uint64(1)]
-        h = meta[base + np.uint64(2)]
-        x00, o00, x10, o10, x01, o01, x11, o11, a, b = _taps(off, w, h, s, t, filt, au, av, wb, half)
+        x00, o00, x10, o10, x01, o01, x11, o11, a, b = _taps(
+            meta[base], meta[base + np.uint64(1)], meta[base + np.uint64(2)], s, t, filt, au, av, wb, half)
         p = np.uint64(x00 * 4)
-        t00 = border if o00 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)], data[p + np.uint64(3)])
-        if filt == 1:
-            val = t00
-        else:
-            p = np.uint64(x10 * 4)
-            t10 = border if o10 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
-                                      data[p + np.uint64(3)])
-            p = np.uint64(x01 * 4)
-            t01 = border if o01 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
-                                      data[p + np.uint64(3)])
-            p = np.uint64(x11 * 4)
-            t11 = border if o11 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
-                                      data[p + np.uint64(3)])
-            val = _lerp4(_lerp4(t00, t10, a), _lerp4(t01, t11, a), b)
+        t00 = border if o00 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
+                                  data[p + np.uint64(3)])
+        p = np.uint64(x10 * 4)
+        t10 = border if o10 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
+                                  data[p + np.uint64(3)])
+        p = np.uint64(x01 * 4)
+        t01 = border if o01 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
+                                  data[p + np.uint64(3)])
+        p = np.uint64(x11 * 4)
+        t11 = border if o11 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
+                                  data[p + np.uint64(3)])
+        # point: four copies of one tap with a = b = 0, and _lerp(p, q, 0) is p exactly
+        val = _lerp4(_lerp4(t00, t10, a), _lerp4(t01, t11, a), b)
         r = val if li == 0 else _lerp4(r, val, frac)
     if hemi:
         return r[0], r[1], np.sqrt(max(0.0, 1.0 - r[0] * r[0] - r[1] * r[1])), r[3]
@@ -204,54 +264,27 @@ def _sample4(data, meta, st, c0, c1, c2, lod):
 
 
 @njit(cache=True)
-def sample4(data, meta, row, c0, c1, c2, lod):
-    """Sample one pixel; returns (r, g, b, a) float64 (no allocation).
-
-    Same arguments as `sample_one` without ``out4``. For many pixels with one texture and
-    sampler, `sample_tile` decodes ``meta``/``row`` once.
-    """
-    return _sample4(data, meta, _state(meta, row), c0, c1, c2, lod)
-
-
-@njit(cache=True)
 def sample_one(data, meta, row, c0, c1, c2, lod, out4):
-    """Sample one pixel into out4[0:4] (float64). Kept for callers; see `sample4`/`sample_tile`."""
-    r, g, b, a = sample4(data, meta, row, c0, c1, c2, lod)
-    out4[0] = r
-    out4[1] = g
-    out4[2] = b
-    out4[3] = a
+    """Sample one pixel into out4[0:4] (float64). For a TEXLD over a tile use `sample_tile`."""
+    o = out4[:4].reshape((4, 1))
+    _run(data, meta, _state(meta, row), o, out4, o, 1, 3, True, c0, c1, c2, lod)
 
 
 @njit(cache=True)
 def sample_tile(data, meta, row, PC, lod, res, m):
-    """Sample pixels 0..m-1: coords PC[0..2, t], lod[t] -> res[0..3, t] (float64).
+    """Sample pixels 0..m-1: coords PC[0..2, t] and lod[t] -> res[0..3, t] (float64).
 
-    The executor's per-TEXLD loop (``PC`` is (>=3, M), ``res`` is (>=4, M)); ``meta``/``row``
-    are decoded once.
+    The executor's per-TEXLD loop in one call (``PC`` is (>=3, M), ``res`` is (>=4, M)): the
+    texture and sampler are decoded once and nothing is allocated. Same values as `sample_one`.
     """
-    st = _state(meta, row)
-    for t in range(m):
-        r, g, b, a = _sample4(data, meta, st, PC[0, t], PC[1, t], PC[2, t], lod[t])
-        res[0, t] = r
-        res[1, t] = g
-        res[2, t] = b
-        res[3, t] = a
+    _run(data, meta, _state(meta, row), PC, lod, res, m, 3, False, 0.0, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True)
 def sample_packed(data, meta, sampler_row, coords, lod, out):
     """Sample N pixels: coords (N, 2|3) float64, lod (N,) float64, out (N, 4) float64."""
-    n = coords.shape[0]
-    nc = coords.shape[1]
-    st = _state(meta, sampler_row)
-    for p in range(n):
-        c2 = coords[p, 2] if nc > 2 else 0.0
-        r, g, b, a = _sample4(data, meta, st, coords[p, 0], coords[p, 1], c2, lod[p])
-        out[p, 0] = r
-        out[p, 1] = g
-        out[p, 2] = b
-        out[p, 3] = a
+    _run(data, meta, _state(meta, sampler_row), coords.T, lod, out.T, coords.shape[0],
+         coords.shape[1], False, 0.0, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True)

@@ -224,6 +224,28 @@ def test_numba_sample_packed_equals_numpy_bit_for_bit(seed, kind, size, smp, mip
     got = np.empty_like(want)
     fast.sample_packed(data, meta, smp.row(), coords, lod, got)
     np.testing.assert_array_equal(got.view(np.uint64), want.view(np.uint64))
+    # the executor's entry points, on slices of concatenated arrays as `_fast_kernel` passes them
+    tdata = np.concatenate([np.full(8, np.nan), data])[8:]
+    tmeta = np.concatenate([np.zeros(7, dtype=np.int64), meta])[7:]
+    row = np.stack([smp.row(), smp.row()])[1]
+    one = np.empty_like(want)
+    o4 = np.zeros(4)
+    for p in range(len(rows)):
+        fast.sample_one(tdata, tmeta, row, coords[p, 0], coords[p, 1], coords[p, 2], lod[p], o4)
+        one[p] = o4
+    np.testing.assert_array_equal(one.view(np.uint64), want.view(np.uint64))
+    for p in range(len(rows)):
+        one[p] = fast.sample4(tdata, tmeta, row, coords[p, 0], coords[p, 1], coords[p, 2], lod[p])
+    np.testing.assert_array_equal(one.view(np.uint64), want.view(np.uint64))
+    pc = np.concatenate([coords.T, np.full((1, len(rows)), np.nan)])  # (4, M) like the tile's PC
+    res = np.full((4, len(rows) + 1), np.nan)
+    fast.sample_tile(tdata, tmeta, row, pc, lod, res, len(rows))
+    np.testing.assert_array_equal(res[:, :-1].T.view(np.uint64), want.view(np.uint64))
+    assert np.isnan(res[:, -1]).all()  # nothing written past m
+    if kind == "2d":  # (N, 2) coordinates
+        got2 = np.empty_like(want)
+        fast.sample_packed(data, meta, smp.row(), np.ascontiguousarray(coords[:, :2]), lod, got2)
+        np.testing.assert_array_equal(got2.view(np.uint64), want.view(np.uint64))
 
 
 def test_weight_bits_round_or_truncate():
