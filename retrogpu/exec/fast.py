@@ -7,8 +7,9 @@ costs no compile. Registers are per-tile arrays ``R[slot, channel, pixel]`` of a
 ``TILE`` pixels (a multiple of the 2x2 quad, so LOD differences stay inside a tile); each
 instruction runs as a tight loop over the tile; tiles run in parallel (``prange``).
 
-Every value is float64 and every write rounds through `retrogpu.formats.kernels.quantize_scalar`;
-sampling goes through `retrogpu.texture.fast.sample_one`. The semantics are those of
+Every value is float64 and every write rounds through `retrogpu.formats.kernels`; only the
+written channels are fetched, computed and rounded; sampling goes through
+`retrogpu.texture.fast.sample_tile` (one call per TEXLD and tile). The semantics are those of
 `retrogpu.exec.reference` (same float64 operations in the same order), which the tests check bit
 for bit.
 """

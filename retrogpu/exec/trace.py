@@ -103,6 +103,9 @@ def trace(device, x: int, y: int) -> Trace:
     grid = last["grid"]
     if not (0 <= x < grid.width and 0 <= y < grid.height):
         raise DeviceError(f"pixel ({x}, {y}) is outside the {grid.width}x{grid.height} target")
+    if hasattr(grid, "contains") and not grid.contains(int(x), int(y)):
+        raise DeviceError(f"pixel ({x}, {y}) is outside the last draw's bounding box {grid.bounds} "
+                          "(only those pixels were run)")
     idx = grid.index(int(x), int(y))
     q0 = idx - idx % 4
     inp: RunInputs = last["inputs"]

@@ -294,6 +294,12 @@ class Device:
             Colour interpolants v0, v1 (default white / black) and fog (INPUT 2).
         precision : str or Profile, optional
             Override the device's profile for this draw.
+
+        Returns
+        -------
+        RunResult
+            The executor's result for the pixels of ``last_draw["grid"]``: the quad's bounding
+            box in whole 2x2 quads (quad order), the only pixels rasterized, run and written.
         """
         from ..exec.common import RunInputs
         from ..formats.profiles import resolve

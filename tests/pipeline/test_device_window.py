@@ -96,7 +96,7 @@ def test_small_quad_runs_only_its_window():
     v = dev.target.values
     assert v[11:21, 11:21].min() == 1.0 and v.sum() == 4 * 100        # pixels 11..20 (top-left rule)
     print(rg.trace(dev, 12, 12))                                         # inside: traceable
-    with pytest.raises(rg.Error):
+    with pytest.raises(rg.Error, match="bounding box"):
         rg.trace(dev, 100, 100)                                          # not drawn by the last draw
 
 
