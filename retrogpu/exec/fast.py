@@ -29,6 +29,10 @@ __all__ = ["run", "encode", "TILE"]
 TILE = 256
 #: Instructions per bundle the kernel stages before committing.
 MAX_BUNDLE = 32
+#: Runs of at most this many tiles use one thread: waking numba's worker threads cost ~7 ms per
+#: call (measured on the 2-core machine, numba 0.68, a 224-pixel draw: 7.8 ms on 2 threads,
+#: 0.9 ms on 1), more than 16 tiles of work.
+SERIAL_TILES = 16
 
 OPS = list(Op)
 OPCODE = {op: i for i, op in enumerate(OPS)}
@@ -275,8 +279,18 @@ def run(program: Program, inputs: RunInputs, exact: bool = False) -> RunResult:
     out = np.zeros((max(nout, 1), n, 4), dtype=np.float64)
     alive = np.ones(n, dtype=np.uint8)
     depth = np.zeros(n, dtype=np.float64)
-    kern(e["code"], e["fpar"], e["rows"], e["attrs"], e["uni"], e["n_slots"], e["n_attr"], e["n_uni"],
-         e["tdata"], e["tmeta"], e["toff"], e["moff"], e["srow"], e["tsize"], e["out_slots"],
-         e["depth_slot"], bool(exact), TILE, _threads(), out, alive, depth)
+    args = (e["code"], e["fpar"], e["rows"], e["attrs"], e["uni"], e["n_slots"], e["n_attr"], e["n_uni"],
+            e["tdata"], e["tmeta"], e["toff"], e["moff"], e["srow"], e["tsize"], e["out_slots"],
+            e["depth_slot"], bool(exact), TILE)
+    threads = _threads()
+    if threads > 1 and n <= SERIAL_TILES * TILE:
+        import numba
+        numba.set_num_threads(1)          # per calling thread; restored below
+        try:
+            kern(*args, 1, out, alive, depth)
+        finally:
+            numba.set_num_threads(threads)
+    else:
+        kern(*args, threads, out, alive, depth)
     return RunResult([out[i] for i in range(nout)], alive.astype(bool),
                      depth if program.depth_output else None, None)
