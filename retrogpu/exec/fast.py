@@ -51,14 +51,12 @@ F_BIAS, F_ATZERO, F_SCALE = range(3)
 _PROJECT = {"none": 0, "state": -1, "w": 4, "z": 3}
 
 _kernel = None
+_PROGRAMS: dict = {}
+_TEXDATA: dict = {}
 
 
-def encode(program: Program, inputs: RunInputs):
-    """The program and its inputs as arrays for the kernel (see the module docstring).
-
-    Returns a dict of numpy arrays; slots are laid out as [per-pixel attributes, uniforms,
-    writable registers].
-    """
+def _encode_program(program: Program, projected: dict):
+    """The program-only part of `encode` (register layout, code, parameters, format rows)."""
     attr_regs = sorted({s.reg for i in program.instrs for s in i.srcs
                         if s.reg.file in (File.INPUT, File.TEXCOORD)})
     uni_regs = sorted({s.reg for i in program.instrs for s in i.srcs
@@ -77,20 +75,6 @@ def encode(program: Program, inputs: RunInputs):
     slots = {}
     for r in attr_regs + uni_regs + w_regs:
         slots[r] = len(slots)
-    n = inputs.n
-    attrs = np.empty((len(attr_regs), n, 4), dtype=np.float64)
-    for k, r in enumerate(attr_regs):
-        attrs[k] = inputs.attribute(r)
-    consts = constant_table(program, inputs.constants)
-    uni = np.zeros((len(uni_regs), 4), dtype=np.float64)
-    for k, r in enumerate(uni_regs):
-        if r.file is File.CONST:
-            uni[k] = consts[r.index] if r.index < len(consts) else 0.0
-        elif r.file is File.LITERAL:
-            uni[k] = program.literals[r.index]
-        else:
-            uni[k] = inputs.state[r.index]
-
     fmts: list = []
     samplers = sorted({i.attr("sampler", 0) for i in program.instrs if i.op is Op.TEXLD})
     smp_index = {s: k for k, s in enumerate(samplers)}
@@ -140,7 +124,7 @@ def encode(program: Program, inputs: RunInputs):
                 row[C_SMP] = smp_index[smp]
                 p = _PROJECT[ins.attr("project", "none")]
                 if p == -1:
-                    p = int(inputs.projected.get(smp, 0) or 0)
+                    p = int(projected.get(smp, 0) or 0)
                 row[C_PROJ] = p
                 row[C_BIAS] = int(bool(ins.attr("bias", False)))
             row[C_ZMUL] = int(bool(ins.attr("zmul", False)))
@@ -169,6 +153,44 @@ def encode(program: Program, inputs: RunInputs):
     for i, f in enumerate(fmts):
         rows[i] = f.kernel_row()
 
+    out_slots = np.array([slots[r] for r in program.outputs], dtype=np.int64)
+    depth_slot = slots[Reg(File.DEPTHOUT, 0)] if program.depth_output else -1
+    return dict(attr_regs=attr_regs, uni_regs=uni_regs, n_slots=len(slots), samplers=samplers,
+                code=code[:k] if k else code[:0], fpar=fpar[:k] if k else fpar[:0], rows=rows,
+                out_slots=out_slots, depth_slot=depth_slot)
+
+
+def encode(program: Program, inputs: RunInputs):
+    """The program and its inputs as arrays for the kernel (see the module docstring).
+
+    Returns a dict of numpy arrays; slots are laid out as [per-pixel attributes, uniforms,
+    writable registers].
+    """
+    # The program part is cached per (program, D3DTTFF_PROJECTED state): the entry holds the
+    # program, so its id is not reused while cached; Programs are immutable.
+    pkey = (id(program), tuple(sorted(inputs.projected.items())))
+    got = _PROGRAMS.get(pkey)
+    if got is None or got[0] is not program:
+        if len(_PROGRAMS) >= 64:
+            _PROGRAMS.clear()
+        got = (program, _encode_program(program, inputs.projected))
+        _PROGRAMS[pkey] = got
+    pe = got[1]
+    attr_regs, uni_regs, samplers = pe["attr_regs"], pe["uni_regs"], pe["samplers"]
+    n = inputs.n
+    attrs = np.empty((len(attr_regs), n, 4), dtype=np.float64)
+    for k, r in enumerate(attr_regs):
+        attrs[k] = inputs.attribute(r)
+    consts = constant_table(program, inputs.constants)
+    uni = np.zeros((len(uni_regs), 4), dtype=np.float64)
+    for k, r in enumerate(uni_regs):
+        if r.file is File.CONST:
+            uni[k] = consts[r.index] if r.index < len(consts) else 0.0
+        elif r.file is File.LITERAL:
+            uni[k] = program.literals[r.index]
+        else:
+            uni[k] = inputs.state[r.index]
+
     # textures: concatenated packed data, per-sampler offsets
     datas, metas, srows = [], [], []
     toff = np.zeros(len(samplers) + 1, dtype=np.int64)
@@ -185,15 +207,24 @@ def encode(program: Program, inputs: RunInputs):
         moff[i + 1] = moff[i] + meta.size
         mipped = tex.num_levels > 1 and st.mip != "none"
         tsize[i] = (tex.width, tex.height, 1.0 if mipped else 0.0)
-    tdata = np.concatenate(datas) if datas else np.zeros(1)
-    tmeta = np.concatenate(metas) if metas else np.zeros(1, dtype=np.int64)
+    # The concatenation is cached per tuple of packed arrays (held by the entry, so ids are not
+    # reused; packed arrays are treated as read-only, see Texture.packed).
+    tkey = tuple(id(d) for d in datas) + tuple(id(mt) for mt in metas)
+    got = _TEXDATA.get(tkey)
+    if len(datas) == 1:
+        got = (datas + metas, datas[0], metas[0])       # one texture: no copy
+    elif got is None or any(a is not b for a, b in zip(got[0], datas + metas)):
+        if len(_TEXDATA) >= 4:
+            _TEXDATA.clear()
+        got = (datas + metas, np.concatenate(datas) if datas else np.zeros(1),
+               np.concatenate(metas) if metas else np.zeros(1, dtype=np.int64))
+        _TEXDATA[tkey] = got
+    tdata, tmeta = got[1], got[2]
     srow = np.array(srows, dtype=np.float64) if srows else np.zeros((1, 11))
-    out_slots = np.array([slots[r] for r in program.outputs], dtype=np.int64)
-    depth_slot = slots[Reg(File.DEPTHOUT, 0)] if program.depth_output else -1
-    return dict(code=code[:k] if k else code[:0], fpar=fpar[:k] if k else fpar[:0], rows=rows,
-                attrs=attrs, uni=uni, n_slots=len(slots), n_attr=len(attr_regs), n_uni=len(uni_regs),
+    return dict(code=pe["code"], fpar=pe["fpar"], rows=pe["rows"],
+                attrs=attrs, uni=uni, n_slots=pe["n_slots"], n_attr=len(attr_regs), n_uni=len(uni_regs),
                 tdata=tdata, tmeta=tmeta, toff=toff, moff=moff, srow=srow, tsize=tsize,
-                out_slots=out_slots, depth_slot=depth_slot)
+                out_slots=pe["out_slots"], depth_slot=pe["depth_slot"])
 
 
 _SELECT = (Op.MOV, Op.MIN, Op.MAX, Op.CMP, Op.CND, Op.CNDGE, Op.ABS)
