@@ -11,6 +11,7 @@ bilinear; clamp and wrap; no mips. Variants:
 - ``one``: ``sample_one`` called per pixel from an njit loop exactly as ``retrogpu/exec/
   _fast_kernel.py`` ``_texld`` does (per-sampler slices of the concatenated texture arrays,
   a row of the 2-D sampler table, a reused ``o4`` scratch, results copied into ``res[c, t]``);
+- ``one4``: ``sample4`` (returns a 4-tuple) in the same loop, if present;
 - ``tile``: ``sample_tile`` (the whole per-TEXLD loop in one call, state decoded once), if present;
 - ``hand``: a hand-written loop of the reference's float64 formulas for exactly this case (2D or
   cube, point or bilinear, clamp or wrap, no mips, no border, no weight quantization).
@@ -47,6 +48,25 @@ def run_one(tdata, tmeta, toff, moff, srow, s, PC, lod, res, o4):
         for c in range(4):
             res[c, t] = o4[c]
 
+
+HAS4 = hasattr(fast, "sample4")
+if HAS4:
+    from retrogpu.texture.fast import sample4  # noqa: E402
+
+    @njit(cache=True)
+    def run_one4(tdata, tmeta, toff, moff, srow, s, PC, lod, res, o4):
+        # the executor's partial-write-mask path
+        data = tdata[toff[s]:toff[s + 1]]
+        meta = tmeta[moff[s]:moff[s + 1]]
+        row = srow[s]
+        for t in range(PC.shape[1]):
+            r, g, b, a = sample4(data, meta, row, PC[0, t], PC[1, t], PC[2, t], lod[t])
+            res[0, t] = r
+            res[1, t] = g
+            res[2, t] = b
+            res[3, t] = a
+else:
+    run_one4 = run_one
 
 HASTILE = hasattr(fast, "sample_tile")
 if HASTILE:
@@ -146,9 +166,9 @@ def main():
     rng = np.random.default_rng(1)
     cases = make_cases(rng)
     print(f"{n} samples per case, 1 thread, best of {args.reps}; M samples/s"
-          f" (sample_tile {'present' if HASTILE else 'absent: tile = one'})")
-    hdr = f"{'texture':20s} {'filter':6s} {'addr':5s} {'packed':>7s} {'one':>7s} {'tile':>7s}" \
-          f" {'hand':>7s}  {'one/hand':>8s} {'tile/hand':>9s} {'packed/hand':>11s}"
+          f" (sample4 {'present' if HAS4 else 'absent: one4 = one'}, sample_tile {'present' if HASTILE else 'absent: tile = one'})")
+    hdr = f"{'texture':20s} {'filter':6s} {'addr':5s} {'packed':>7s} {'one':>7s} {'one4':>7s} {'tile':>7s}" \
+          f" {'hand':>7s}  {'one/hand':>8s} {'one4/hand':>9s} {'tile/hand':>9s} {'packed/hand':>11s}"
     print(hdr)
     ratios = []
     for name, tex in cases:
@@ -173,27 +193,30 @@ def main():
                 out = np.empty((n, 4))
                 res = np.empty((4, n))
                 rest = np.empty((4, n))
+                res4 = np.empty((4, n))
                 resh = np.empty((4, n))
                 o4 = np.empty(4)
                 f_packed = lambda: sample_packed(data, meta, row, coords, lod, out)  # noqa: E731
                 f_one = lambda: run_one(tdata, tmeta, toff, moff, srow, 1, PC, lod, res, o4)  # noqa: E731
+                f_one4 = lambda: run_one4(tdata, tmeta, toff, moff, srow, 1, PC, lod, res4, o4)  # noqa: E731
                 f_tile = lambda: run_tile(tdata, tmeta, toff, moff, srow, 1, PC, lod, rest, o4)  # noqa: E731
                 w, h = int(meta[5]), int(meta[6])
                 f_hand = lambda: hand(data, w, h, is_cube, filt == "linear", addr == "wrap",  # noqa: E731
                                       PC, resh, float(COORD_LIMIT))
                 tp = best(f_packed, args.reps)
                 to = best(f_one, args.reps)
+                t4 = best(f_one4, args.reps)
                 tt = best(f_tile, args.reps)
                 th = best(f_hand, args.reps)
-                for label, r in (("one", res), ("tile", rest), ("hand", resh)):
+                for label, r in (("one", res), ("one4", res4), ("tile", rest), ("hand", resh)):
                     if not np.array_equal(out.T.view(np.uint64), r.view(np.uint64)):
                         raise SystemExit(f"MISMATCH {label} vs packed: {name} {filt} {addr}")
-                m = [n / x / 1e6 for x in (tp, to, tt, th)]
-                ratios.append((m[1] / m[3], m[2] / m[3], m[0] / m[3]))
-                print(f"{name:20s} {filt:6s} {addr:5s} {m[0]:7.1f} {m[1]:7.1f} {m[2]:7.1f} {m[3]:7.1f}"
-                      f"  {m[1] / m[3]:8.2f} {m[2] / m[3]:9.2f} {m[0] / m[3]:11.2f}")
+                m = [n / x / 1e6 for x in (tp, to, t4, tt, th)]
+                ratios.append((m[1] / m[4], m[2] / m[4], m[3] / m[4], m[0] / m[4]))
+                print(f"{name:20s} {filt:6s} {addr:5s} {m[0]:7.1f} {m[1]:7.1f} {m[2]:7.1f} {m[3]:7.1f} {m[4]:7.1f}"
+                      f"  {m[1] / m[4]:8.2f} {m[2] / m[4]:9.2f} {m[3] / m[4]:9.2f} {m[0] / m[4]:11.2f}")
     g = np.exp(np.mean(np.log(np.array(ratios)), axis=0))
-    print(f"geometric mean of speed vs hand: one {g[0]:.2f}  tile {g[1]:.2f}  packed {g[2]:.2f}")
+    print(f"geometric mean of speed vs hand: one {g[0]:.2f}  one4 {g[1]:.2f}  tile {g[2]:.2f}  packed {g[3]:.2f}")
     print("all variants bit-identical to sample_packed")
 
 

@@ -6,8 +6,12 @@ Data layout: ``data, meta = texture.packed()`` and ``row = sampler.row()`` (see
 numpy reference in `retrogpu.texture.sampler` one for one (same float64 operations in the same
 order, no fastmath), which the tests check bit for bit.
 
-``sample_one(data, meta, row, c0, c1, c2, lod, out4)`` is callable from other njit code (the
-fast executor) for one pixel.
+Callable from other njit code (the fast executor), all allocation-free:
+``sample_tile(data, meta, row, PC, lod, res, m)`` samples a whole tile (PC[0..2, t] -> res[0..3, t])
+and decodes the texture and sampler once; ``sample4(data, meta, row, c0, c1, c2, lod)`` returns one
+pixel as (r, g, b, a); ``sample_one(..., out4)`` writes one pixel into ``out4``. The per-pixel calls
+pay numba's refcounting of the array arguments on every call (`bench/sampling.py`: ~7x slower than
+``sample_tile``).
 """
 
 from __future__ import annotations
@@ -170,21 +174,17 @@ def _levels(mip, nl, bias, lod):
 
 
 @njit(cache=True)
-def _run(data, meta, st, PC, lod, res, m, nc, single, c0, c1, c2, lod0):
+def _run(data, meta, st, PC, lod, res, m, nc):
     # The whole per-pixel body inside the pixel loop of one function. Perf: numba increfs array
     # arguments on entry of every call and an inlined helper increfs them per iteration (atomic
     # ops, measured ~35 % of the time in bench/sampling.py), so no helper here takes an array.
-    # single: one pixel from (c0, c1, c2, lod0) into res[:, 0] (PC and lod unread).
     filt, au, av, wb, half, border = st[0], st[1], st[2], st[3], st[4], st[5]
     mip, bias, cube, nl, hemi = st[6], st[7], st[8], st[9], st[10]
     for q in range(m):
-        if single:
-            x, y, z, lq = c0, c1, c2, lod0
-        else:
-            x = PC[0, q]
-            y = PC[1, q]
-            z = PC[2, q] if nc > 2 else 0.0
-            lq = lod[q]
+        x = PC[0, q]
+        y = PC[1, q]
+        z = PC[2, q] if nc > 2 else 0.0
+        lq = lod[q]
         face, s, t = _coords(cube, x, y, z)
         l0, frac, nlev = _levels(mip, nl, bias, lq)
         r = border
@@ -266,8 +266,11 @@ def sample4(data, meta, row, c0, c1, c2, lod):
 @njit(cache=True)
 def sample_one(data, meta, row, c0, c1, c2, lod, out4):
     """Sample one pixel into out4[0:4] (float64). For a TEXLD over a tile use `sample_tile`."""
-    o = out4[:4].reshape((4, 1))
-    _run(data, meta, _state(meta, row), o, out4, o, 1, 3, True, c0, c1, c2, lod)
+    r, g, b, a = sample4(data, meta, row, c0, c1, c2, lod)
+    out4[0] = r
+    out4[1] = g
+    out4[2] = b
+    out4[3] = a
 
 
 @njit(cache=True)
@@ -277,14 +280,13 @@ def sample_tile(data, meta, row, PC, lod, res, m):
     The executor's per-TEXLD loop in one call (``PC`` is (>=3, M), ``res`` is (>=4, M)): the
     texture and sampler are decoded once and nothing is allocated. Same values as `sample_one`.
     """
-    _run(data, meta, _state(meta, row), PC, lod, res, m, 3, False, 0.0, 0.0, 0.0, 0.0)
+    _run(data, meta, _state(meta, row), PC, lod, res, m, 3)
 
 
 @njit(cache=True)
 def sample_packed(data, meta, sampler_row, coords, lod, out):
     """Sample N pixels: coords (N, 2|3) float64, lod (N,) float64, out (N, 4) float64."""
-    _run(data, meta, _state(meta, sampler_row), coords.T, lod, out.T, coords.shape[0],
-         coords.shape[1], False, 0.0, 0.0, 0.0, 0.0)
+    _run(data, meta, _state(meta, sampler_row), coords.T, lod, out.T, coords.shape[0], coords.shape[1])
 
 
 @njit(cache=True)
