@@ -441,6 +441,15 @@ def _par_float(x, out, man, emin, emax, mode, denorm, saturate, maxv, minnorm):
             out[i] = _float_round(np.float64(v), man, emin, emax, mode, denorm, saturate, maxv, minnorm)
 
 
+@njit(cache=True, parallel=True)
+def _par_float64(x, out, man, emin, mode, denorm, saturate, maxv, minnorm):
+    shift, lowmask, half_m1, ne, sub_bits, magic, inv_q, q, ovf = _float_consts(man, emin, mode, saturate, maxv,
+                                                                                  minnorm)
+    for i in prange(x.shape[0]):
+        out[i] = _float_fast(x[i], shift, lowmask, half_m1, ne, sub_bits, magic, inv_q, q, denorm, minnorm, maxv,
+                             ovf)
+
+
 def quantize_array(x, out, row):
     """``out[:] = quantize(x)`` for 1-D contiguous arrays of one dtype (float32 or float64), in
     parallel (numba threads); ``out`` may be ``x``. Bit-identical to `quantize_inplace`."""
@@ -452,6 +461,9 @@ def quantize_array(x, out, row):
     mode, denorm, saturate = int(row[ROW_ROUNDING]), bool(row[ROW_DENORMALS]), bool(row[ROW_OVERFLOW])
     if x.dtype == np.float32 and (man, emin, emax, mode, denorm, saturate) == (10, -14, 15, 0, True, False):
         q16_array(x, out)
+        return
+    if x.dtype == np.float64:
+        _par_float64(x, out, man, emin, mode, denorm, saturate, row[ROW_MAX_VALUE], row[ROW_MIN_NORMAL])
         return
     _par_float(x, out, man, emin, emax, mode, denorm, saturate, row[ROW_MAX_VALUE], row[ROW_MIN_NORMAL])
 
