@@ -117,6 +117,16 @@ def test_every_d3dtop_against_float64(op, profile):
     assert err.max() <= 1 / 255 + 1e-9, (op, err.max() * 255)
     if op in EXACT:
         assert np.array_equal(np.round(out * 255), np.round(want * 255)) and np.allclose(out, want, atol=1e-12)
+    if op == "ADDSIGNED":
+        # a1 + a2 - 1/2 is always a tie (code k + 1/2): the 9-bit result is the even neighbour of
+        # the exact rational, then the DX7 saturation; worked out with fractions, not float64.
+        from fractions import Fraction as Fr
+        for k in range(K):
+            for c in range(4):
+                code = Fr(round(d[k, c] * 255) + round(s[k, c] * 255)) - Fr(255, 2)
+                fl = code.numerator // code.denominator
+                n = fl + 1 if (code - fl > Fr(1, 2) or (code - fl == Fr(1, 2) and fl % 2)) else fl
+                assert out[k, c] * 255 == pytest.approx(min(255, max(0, n)), abs=1e-9), (k, c)
 
 
 @pytest.mark.parametrize("op", ["MULTIPLYADD", "LERP", "BLENDFACTORALPHA", "MODULATE"])

@@ -20,12 +20,9 @@ MAPS = {
 SCALE = {"": (0, 1), "scale_by_one_half();": (0, F(1, 2)), "scale_by_two();": (0, 2), "scale_by_four();": (0, 4),
          "bias_by_negative_one_half();": (F(-1, 2), 1), "bias_by_negative_one_half_scale_by_two();": (F(-1, 2), 2)}
 def qs(x) -> set:
-    """The allowed 9-bit results for exact value x: q9(x), or both neighbours when x is a tie n + 1/2
-    in 255ths (executors hold n/255 in float64, so an exact tie is decided by representation error)."""
-    x = max(F(-1), min(F(1), F(x)))
-    n = x * 255
-    if n.denominator == 2:
-        return {F(n.numerator // 2, 255), F(n.numerator // 2 + 1, 255)}
+    """The 9-bit result for exact value x: q9(x), ties to even. Exact ties (n + 1/2 in 255ths, from
+    half_bias, bias -1/2 or scale 1/2) are decided by the format's rule, not by float64 noise:
+    S9_NV's tie_window (retrogpu.formats) treats values within 2**-20 codes of a half-code as ties."""
     return {q9(x)}
 
 
