@@ -45,17 +45,6 @@ def listing(name: str) -> str:
     return (HERE / name).read_text()
 
 
-def _bind(dev, stage, texture):
-    """set_texture with the texture already read the way the device's profile decodes it, so that
-    the device does not re-pack it on every draw (a speed-up only: the device converts anyway)."""
-    conv = dev.profile.signed_convention
-    conv = "d3d10" if conv == "d3d9" else conv   # as retrogpu.pipeline.device (Ambiguity 12)
-    if texture.convention != conv or texture.hilo_third != dev.profile.hilo_third:
-        texture = texture.with_decode(conv, dev.profile.hilo_third)
-    dev.set_texture(stage, texture)
-    return texture
-
-
 def plane_count(v_max: float) -> int:
     """Planes needed so that the coarsest holds t_max = v_max^(1/γ) unclamped."""
     t_max = max(float(v_max), 1e-30) ** (1.0 / GAMMA)
@@ -111,7 +100,7 @@ def _stages_d3d7(dev, tex, st):
     dev.set_pixel_shader(None)
     dev.set_render_state(texture_factor=(st["const0"],) * 3 + (1.0,))
     fine, coarse = (st["planes"][0], st["planes"][0]) if st["k"] == 0 else st["planes"]
-    _bind(dev, 0, tex[coarse])
+    dev.set_texture(0, tex[coarse])
     dev.set_texture_stage(0, colorop="MODULATE4X", colorarg1="TEXTURE", colorarg2="TFACTOR",
                           alphaop="SELECTARG1", alphaarg1="TFACTOR")
     if st["k"] == 0:
@@ -120,7 +109,7 @@ def _stages_d3d7(dev, tex, st):
         return 1
     dev.set_texture_stage(1, colorop="SUBTRACT", colorarg1="CURRENT", colorarg2="TFACTOR",
                           alphaop="SELECTARG1", alphaarg1="CURRENT")
-    _bind(dev, 2, tex[fine])
+    dev.set_texture(2, tex[fine])
     dev.set_texture_stage(2, colorop="MULTIPLYADD", colorarg0="CURRENT", colorarg1="TEXTURE",
                           colorarg2="TFACTOR", alphaop="SELECTARG1", alphaarg1="CURRENT")
     return 3
@@ -134,7 +123,7 @@ def _draw(dev, progs, tex, st, w, h, columns, api="rc"):
     else:
         dev.set_pixel_shader(progs[st["program"]])
         for unit, k in enumerate(st["planes"]):
-            _bind(dev, unit, tex[k])
+            dev.set_texture(unit, tex[k])
         dev.set_constant(0, (st["const0"],) * 3 + (0.0,))
         dev.set_constant(1, (st["const1"],) * 3 + (0.0,))
         units = tuple(range(len(st["planes"])))

@@ -56,17 +56,6 @@ def listing(name: str) -> str:
     return (HERE / name).read_text()
 
 
-def _bind(dev, stage, texture):
-    """set_texture with the texture already read the way the device's profile decodes it, so that
-    the device does not re-pack it on every draw (a speed-up only: the device converts anyway)."""
-    conv = dev.profile.signed_convention
-    conv = "d3d10" if conv == "d3d9" else conv   # as retrogpu.pipeline.device (Ambiguity 12)
-    if texture.convention != conv or texture.hilo_third != dev.profile.hilo_third:
-        texture = texture.with_decode(conv, dev.profile.hilo_third)
-    dev.set_texture(stage, texture)
-    return texture
-
-
 def face_size(size) -> int:
     """Side of one face view in the 3 x 2 layout of an output of ``size = (W, H)``."""
     w, h = int(size[0]), int(size[1])
@@ -174,12 +163,12 @@ def draw(dev, program, cube_rg, cube_b, lut, exposure, v_max, size, cube_filter=
     dev.set_pixel_shader(program)
     dev.set_sampler(0, filter=cube_filter, address="clamp")
     dev.set_sampler(2, filter="linear", address="clamp")
-    _bind(dev, 2, lut)
+    dev.set_texture(2, lut)
     dev.clear((0.0, 0.0, 0.0, 1.0))
     passes = (("rg", cube_rg, (e_t, 0.0, BIAS), (0.0, e_t, BIAS)),      # pass 1: R and G
               ("b", cube_b, (0.0, 0.0, 0.0), (e_t, 0.0, BIAS)))         # pass 2: B
     for mask, cube, tc1, tc2 in passes:
-        _bind(dev, 0, cube)
+        dev.set_texture(0, cube)
         dev.set_render_state(color_write_enable=mask)
         for face in range(6):
             dev.draw_quad(positions=face_quad(face, size), pretransformed=True,
@@ -220,7 +209,6 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
 
     display, hdr = {}, {}
     dev = rg.Device(size[0], size[1], precision=precision, executor=executor)
-    cube_rg, cube_b, lut = (_bind(dev, 0, t) for t in (cube_rg, cube_b, lut))
     for e in exposures:
         draw(dev, program, cube_rg, cube_b, lut, e, v_max, size, cube_filter)
         img = np.asarray(dev.target.values, dtype=np.float64)

@@ -50,17 +50,6 @@ def listing(name: str) -> str:
     return (HERE / name).read_text()
 
 
-def _bind(dev, stage, texture):
-    """set_texture with the texture already read the way the device's profile decodes it, so that
-    the device does not re-pack it on every draw (a speed-up only: the device converts anyway)."""
-    conv = dev.profile.signed_convention
-    conv = "d3d10" if conv == "d3d9" else conv   # as retrogpu.pipeline.device (Ambiguity 12)
-    if texture.convention != conv or texture.hilo_third != dev.profile.hilo_third:
-        texture = texture.with_decode(conv, dev.profile.hilo_third)
-    dev.set_texture(stage, texture)
-    return texture
-
-
 def _hilo():
     from retrogpu.analysis.registry import load
     return load("dx8_hilo")
@@ -229,9 +218,8 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(64, 64), executo
         cube_rg = rg.Texture.from_array(rgp, format=hilo.HILO_FORMAT, kind="cube")
         cube_b = rg.Texture.from_array(b0, format=hilo.HILO_FORMAT, kind="cube")
         lut = rg.Texture.from_array(hilo.lut_array(), format=hilo.LUT_FORMAT)
-        cube_rg, cube_b, lut = (_bind(dev, 0, t) for t in (cube_rg, cube_b, lut))
         dev.set_pixel_shader(rg.shader(listing("ibl_hilo.psh")))
-        _bind(dev, 2, lut)
+        dev.set_texture(2, lut)
         dev.set_sampler(0, filter="linear", address="clamp")
         dev.set_sampler(2, filter="linear", address="clamp")
         passes_per = 2
@@ -241,7 +229,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(64, 64), executo
             dev.clear((0.0, 0.0, 0.0, 1.0))
             for mask, cube, tc1, tc2 in (("rg", cube_rg, (et, 0.0, hilo.BIAS), (0.0, et, hilo.BIAS)),
                                          ("b", cube_b, (0.0, 0.0, 0.0), (et, 0.0, hilo.BIAS))):
-                _bind(dev, 0, cube)
+                dev.set_texture(0, cube)
                 dev.set_render_state(color_write_enable=mask)
                 ncell = _draw_sphere(dev, size, cell, {1: tc1, 2: tc2})
             dev.set_render_state(color_write_enable="rgba")
@@ -252,7 +240,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(64, 64), executo
         rgba = np.concatenate([irr, np.ones(irr.shape[:-1] + (1,))], axis=-1)
         cube = rg.Texture.from_array(rgba, format=FLOAT_FORMAT, kind="cube")
         dev.set_pixel_shader(rg.shader(listing("ibl_ps20.psh")))
-        _bind(dev, 0, cube)
+        dev.set_texture(0, cube)
         dev.set_sampler(0, filter="linear", address="clamp")
         passes_per = 1
         bytes_per = 8.0

@@ -59,17 +59,6 @@ def listing(name: str) -> str:
     return (HERE / name).read_text()
 
 
-def _bind(dev, stage, texture):
-    """set_texture with the texture already read the way the device's profile decodes it, so that
-    the device does not re-pack it on every draw (a speed-up only: the device converts anyway)."""
-    conv = dev.profile.signed_convention
-    conv = "d3d10" if conv == "d3d9" else conv   # as retrogpu.pipeline.device (Ambiguity 12)
-    if texture.convention != conv or texture.hilo_third != dev.profile.hilo_third:
-        texture = texture.with_decode(conv, dev.profile.hilo_third)
-    dev.set_texture(stage, texture)
-    return texture
-
-
 def pass_variance(k: int) -> float:
     """Per-axis variance of one pass, (k² + (k+1)²)/2 px² (spec §3, derived)."""
     return (k * k + (k + 1) * (k + 1)) / 2.0
@@ -112,7 +101,7 @@ def blur_passes(dev, source, ks, *, target_format):
         a = k + 0.5
         offs = ((-a, -a), (a, -a), (-a, a), (a, a))
         for stage in range(4):
-            _bind(dev, stage, tex)
+            dev.set_texture(stage, tex)
             dev.set_sampler(stage, filter="linear", address="clamp")
         tcs = {stage: [(u + dx / w, v + dy / h) for (u, v) in uv] for stage, (dx, dy) in enumerate(offs)}
         dev.clear((0.0, 0.0, 0.0, 0.0))
@@ -161,12 +150,12 @@ def _decode_rgbe(dev, chans, exposure, pos, uv, fmt):
     import retrogpu as rg
     lut = rg.Texture.from_array(rgbe_lut(exposure), format="A8R8G8B8")
     dev.set_pixel_shader(rg.shader(listing("rgbe_decode.psh")))
-    _bind(dev, 1, lut)
+    dev.set_texture(1, lut)
     dev.set_sampler(0, filter="point", address="clamp")
     dev.set_sampler(1, filter="point", address="clamp")
     dev.clear((0.0, 0.0, 0.0, 1.0))
     for mask, t in zip("rgb", chans):
-        _bind(dev, 0, t)
+        dev.set_texture(0, t)
         dev.set_render_state(color_write_enable=mask)
         dev.draw_quad(positions=pos, pretransformed=True, texcoords={0: uv})
     dev.set_render_state(color_write_enable="rgba")
@@ -214,7 +203,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
     for e in exposures:
         if variant == "rgba8":
             dev.set_pixel_shader(copy)
-            _bind(dev, 0, _frame(scene, e))
+            dev.set_texture(0, _frame(scene, e))
             dev.set_sampler(0, filter="linear", address="clamp")
             dev.clear((0.0, 0.0, 0.0, 1.0))
             dev.draw_quad(positions=pos, pretransformed=True, texcoords={0: uv})
@@ -227,7 +216,7 @@ def run(scene, *, precision=PROFILE, exposures=EXPOSURES, size=(256, 128), execu
         dev.set_constant(0, (lerp, lerp, lerp, lerp))
         dev.set_constant(1, (GAIN / 2.0,) * 3 + (1.0,))
         for stage, t in ((0, original), (1, blurred)):
-            _bind(dev, stage, t)
+            dev.set_texture(stage, t)
             dev.set_sampler(stage, filter="point", address="clamp")
         dev.clear((0.0, 0.0, 0.0, 1.0))
         dev.draw_quad(positions=pos, pretransformed=True, texcoords={0: uv, 1: uv})
