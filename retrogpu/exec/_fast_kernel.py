@@ -17,6 +17,12 @@ from ..ir.ops import Op, SrcMod
 from ..texture.fast import _face_coords, sample4, sample_tile
 from .fast import (C_BIAS, C_NOQ, C_SHIFT, C_UNI, C_DST, C_END, C_FMT, C_KILL, C_MASK, C_NSRC, C_OP, C_PROJ, C_SAT, C_SMP, C_SRC,
                    C_ZMUL, F_ATZERO, F_BIAS, F_SCALE, MAX_BUNDLE, MODCODE, OPCODE, SRC_W)
+from .. import _jitcache
+from ..formats import kernels as _kernels
+from ..texture import fast as _texfast
+from . import fast as _fast
+
+_jitcache.refresh(__file__, _kernels.__file__, _texfast.__file__, _fast.__file__)
 
 # opcodes and modifier codes as compile-time constants
 MOV, ADD, SUB, MUL, MAD, LRP = (OPCODE[o] for o in (Op.MOV, Op.ADD, Op.SUB, Op.MUL, Op.MAD, Op.LRP))

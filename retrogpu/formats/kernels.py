@@ -28,9 +28,14 @@ from llvmlite import ir
 from numba import njit, prange, types
 from numba.extending import intrinsic, overload
 
+from .. import _jitcache
+from . import base as _base
+
 from .base import (KIND_FIXED, ROW_DENORMALS, ROW_EMAX, ROW_EMIN, ROW_HI, ROW_KIND, ROW_LEN, ROW_LO,
                    ROW_MAN_BITS, ROW_MAX_VALUE, ROW_MIN_NORMAL, ROW_OVERFLOW, ROW_ROUNDING, ROW_SCALE,
                    ROW_TIE_WINDOW)
+
+_jitcache.refresh(__file__, _base.__file__)
 
 __all__ = ["ROW_LEN", "quantize_scalar", "quantize_inplace", "quantize_array", "encode_array", "decode_array",
            "q16", "q16_array"]

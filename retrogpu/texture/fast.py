@@ -22,6 +22,12 @@ from numba import njit
 from ..formats.texel import COORD_LIMIT
 from .sampler import ROW
 
+from .. import _jitcache
+from ..formats import texel as _texel
+from . import sampler as _sampler
+
+_jitcache.refresh(__file__, _texel.__file__, _sampler.__file__)
+
 __all__ = ["sample_packed", "sample_one", "sample4", "sample_tile", "project_inplace"]
 
 _LIM = COORD_LIMIT
