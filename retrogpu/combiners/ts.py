@@ -218,17 +218,13 @@ def lower_ts(src: TSSource, b: Builder, filename: str = "<shader>"):
     group_dots: Reg | None = None
 
     def texld(i, coord: Src, dim, project):
+        # A rectangle sampler declares as 2D; the TEXLD's dim="rect" selects texel coordinates and
+        # the executors check the bound texture is kind "rect" (NV_texture_rectangle).
         samplers.append(SamplerDecl(i, {"rect": "2d", "1d": "1d", "volume": "volume"}.get(dim, dim)))
         return Instr(Op.TEXLD, Dst(_tex(i)), (coord,), attrs(sampler=i, project=project, dim=dim, unit="tex"))
 
     for i, x in enumerate(units):
         fam, k, n, kind = OPS[x.name]
-        if "rectangle" in fam:
-            # NV_texture_rectangle lookups take texel (unnormalized) coordinates; the IR's TEXLD
-            # has no access to the bound texture's size, so these cannot be run faithfully.
-            raise ShaderValidationError(f"{x.name}: rectangle-texture lookups (unnormalized coordinates) are "
-                                        "not supported by the executors; use the _2d form with normalized "
-                                        "coordinates", file=filename, line=x.line, col=x.col, rule="unsupported")
         if fam == "nop":
             b.emit([Instr(Op.MOV, Dst(_tex(i)), (Src(zero),), attrs(**TA), note=f"unit {i}: nop")])
         elif fam.startswith("texture_"):

@@ -90,6 +90,26 @@ def texture_for(inputs: RunInputs, sampler: int):
     return tex
 
 
+def check_texture_dims(program: Program, inputs: RunInputs):
+    """Rectangle lookups (TEXLD ``dim="rect"``) need a rectangle texture, and a rectangle texture
+    only rectangle lookups with clamp/border addressing (NV_texture_rectangle)."""
+    from ..ir.ops import Op
+    from ..texture.sampler import check_rect_sampler
+    for ins in program.instrs:
+        if ins.op is not Op.TEXLD:
+            continue
+        smp = ins.attr("sampler", 0)
+        tex = inputs.textures.get(smp)
+        if tex is None:
+            continue
+        rect_op = ins.attr("dim", "auto") == "rect"
+        if rect_op != (tex.kind == "rect"):
+            want = "a rectangle" if rect_op else f"a {ins.attr('dim', 'auto')}"
+            raise DeviceError(f"stage {smp}: {want} lookup cannot sample a {tex.kind} texture "
+                              "(rectangle ops need Texture kind='rect' and vice versa)")
+        check_rect_sampler(tex, sampler_for(inputs, smp), DeviceError)
+
+
 def sampler_for(inputs: RunInputs, sampler: int):
     from ..texture.sampler import SamplerState
     s = inputs.samplers.get(sampler)

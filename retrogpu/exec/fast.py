@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import DeviceError, ShaderValidationError
 from ..ir.ops import Op, SrcMod
 from ..ir.program import CHANNELS, File, Program, Reg
-from .common import RunInputs, RunResult, constant_table, sampler_for, texture_for
+from .common import RunInputs, RunResult, check_texture_dims, constant_table, sampler_for, texture_for
 
 __all__ = ["run", "encode", "TILE"]
 
@@ -304,6 +304,7 @@ def run(program: Program, inputs: RunInputs, exact: bool = False) -> RunResult:
     n = inputs.n
     if n % 4:
         raise DeviceError("pixel count must be a multiple of 4 (quad order)")
+    check_texture_dims(program, inputs)
     e = encode(program, inputs)
     kern = _get_kernel()
     nout = len(e["out_slots"])

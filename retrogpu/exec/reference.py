@@ -24,7 +24,7 @@ import numpy as np
 
 from ..ir.ops import Op, SrcMod
 from ..ir.program import CHANNELS, File, Program, Reg
-from .common import RunInputs, RunResult, constant_table, quad_lod_coords, sampler_for, texture_for
+from .common import RunInputs, RunResult, check_texture_dims, constant_table, quad_lod_coords, sampler_for, texture_for
 
 __all__ = ["run", "apply_mod", "dst_pipeline"]
 
@@ -330,4 +330,5 @@ def run(program: Program, inputs: RunInputs, exact: bool = False, watch: int | N
     -------
     RunResult
     """
+    check_texture_dims(program, inputs)
     return _Machine(program, inputs, exact).run(watch)

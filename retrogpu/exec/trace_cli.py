@@ -73,7 +73,7 @@ def default_device(program, width=DEFAULT_SIZE, height=DEFAULT_SIZE, precision="
         if decl.index in dims and decl.dim == "cube":
             dims[decl.index] = "cube"
     for s, dim in dims.items():
-        dev.set_texture(s, default_texture("cube" if dim == "cube" else "2d", texture_format))
+        dev.set_texture(s, default_texture(dim if dim in ("cube", "rect") else "2d", texture_format))
         dev.set_sampler(s, filter="point", address="clamp")
     for idx, v in constants:
         dev.set_constant(idx, v)

@@ -13,7 +13,7 @@ from .program import STATE_COUNT, File, Program
 __all__ = ["check_program"]
 
 _PROJECT = ("none", "state", "w", "z")
-_DIMS = ("auto", "2d", "cube", "1d", "volume")
+_DIMS = ("auto", "2d", "cube", "1d", "volume", "rect")
 
 
 def _fail(program, n, ins, rule):

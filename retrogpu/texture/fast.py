@@ -86,11 +86,12 @@ def _lerp4(p, q, w):
 
 
 @njit(cache=True, inline="always")
-def _taps(off, w, h, s, t, filt, au, av, wb, half):
+def _taps(off, w, h, s, t, filt, au, av, wb, half, rect):
     # Scalars only (no array argument, so no per-call refcounting): the four taps of one level
     # as (index, border?) pairs and the weights a, b. Point: four times the same tap, a = b = 0.
-    u = _sanitize(s * w)
-    v = _sanitize(t * h)
+    # Hardware: NV_texture_rectangle: rectangle coordinates are already in texels.
+    u = _sanitize(s if rect else s * w)
+    v = _sanitize(t if rect else t * h)
     if filt == 1:
         x, o = _tap(off, w, h, int(np.floor(u)), int(np.floor(v)), au, av)
         return x, o, x, o, x, o, x, o, 0.0, 0.0
@@ -124,7 +125,7 @@ def _state(meta, row):
     """The per-texture, per-sampler constants of `_sample4`, decoded once."""
     border = (row[_BR], row[_BR + 1], row[_BR + 2], row[_BR + 3])
     return (int(row[_FILTER]), int(row[_AU]), int(row[_AV]), row[_WBITS], row[_WROUND], border,
-            int(row[_MIP]), row[_BIAS], meta[0] == 1, meta[2], meta[3] != 0)
+            int(row[_MIP]), row[_BIAS], meta[0] == 1, meta[2], meta[3] != 0, meta[0] == 2)
 
 
 @njit(cache=True)
@@ -185,7 +186,7 @@ def _run(data, meta, st, PC, lod, res, m, nc):
     # arguments on entry of every call and an inlined helper increfs them per iteration (atomic
     # ops, measured ~35 % of the time in bench/sampling.py), so no helper here takes an array.
     filt, au, av, wb, half, border = st[0], st[1], st[2], st[3], st[4], st[5]
-    mip, bias, cube, nl, hemi = st[6], st[7], st[8], st[9], st[10]
+    mip, bias, cube, nl, hemi, rect = st[6], st[7], st[8], st[9], st[10], st[11]
     for q in range(m):
         x = PC[0, q]
         y = PC[1, q]
@@ -201,7 +202,7 @@ def _run(data, meta, st, PC, lod, res, m, nc):
             off = meta[base]
             w = meta[base + np.uint64(1)]
             h = meta[base + np.uint64(2)]
-            x00, o00, x10, o10, x01, o01, x11, o11, a, b = _taps(off, w, h, s, t, filt, au, av, wb, half)
+            x00, o00, x10, o10, x01, o01, x11, o11, a, b = _taps(off, w, h, s, t, filt, au, av, wb, half, rect)
             p = np.uint64(x00 * 4)
             t00 = border if o00 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
                                       data[p + np.uint64(3)])
@@ -248,7 +249,7 @@ def sample4(data, meta, row, c0, c1, c2, lod):
         lvl = l0 if li == 0 else min(l0 + 1, nl - 1)
         base = np.uint64(4 + 3 * (face * nl + lvl))
         x00, o00, x10, o10, x01, o01, x11, o11, a, b = _taps(
-            meta[base], meta[base + np.uint64(1)], meta[base + np.uint64(2)], s, t, filt, au, av, wb, half)
+            meta[base], meta[base + np.uint64(1)], meta[base + np.uint64(2)], s, t, filt, au, av, wb, half, st[11])
         p = np.uint64(x00 * 4)
         t00 = border if o00 else (data[p], data[p + np.uint64(1)], data[p + np.uint64(2)],
                                   data[p + np.uint64(3)])

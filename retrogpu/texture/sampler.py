@@ -4,6 +4,8 @@ Rules (pipeline-semantics §5; OpenGL 1.2 §3.8.8, D3D9 "Texture Filtering" and 
 Addressing Modes" pages):
 
 * Texel centres at ((i + 0.5) / W, (j + 0.5) / H) (D3D9 "Directly mapping texels to pixels").
+  Rectangle textures (NV_texture_rectangle, kind ``"rect"``) take texel coordinates: u = s,
+  v = t instead of s·W, t·H below; one level, clamp/border addressing only.
 * Point: i = floor(s·W). Bilinear: x = s·W − 0.5, i0 = floor(x), α = x − i0 (β likewise), then
   result = lerp(lerp(T00, T10, α), lerp(T01, T11, α), β) with lerp(p, q, w) = p + w·(q − p)
   (= the weighted sum (1−α)(1−β)T00 + α(1−β)T10 + (1−α)βT01 + αβT11, and exact for constant
@@ -45,6 +47,22 @@ MIPS = {"none": 0, "point": 1, "linear": 2}
 ADDRESS_MODES = {"wrap": 1, "mirror": 2, "clamp": 3, "border": 4, "mirroronce": 5}
 #: Bilinear weight quantization: + 0.5 before the floor, or none.
 WEIGHT_ROUNDING = {"nearest": 0.5, "truncate": 0.0}
+#: ``Texture.packed`` meta[0] of a rectangle texture.
+RECT_KIND = 2
+#: Address modes a rectangle texture accepts (NV_texture_rectangle: CLAMP, CLAMP_TO_EDGE,
+#: CLAMP_TO_BORDER; REPEAT and MIRRORED_REPEAT are INVALID_ENUM).
+RECT_ADDRESS = ("clamp", "border")
+
+
+def check_rect_sampler(texture, sampler, error=FormatError):
+    """Raise ``error`` when a rectangle texture meets a wrapping/mirroring sampler."""
+    if texture.kind != "rect":
+        return
+    for a in ("address_u", "address_v"):
+        mode = getattr(sampler, a)
+        if mode not in RECT_ADDRESS:
+            raise error(f"rectangle textures allow only {RECT_ADDRESS} addressing "
+                        f"(NV_texture_rectangle), got {a}={mode!r}")
 
 
 class ROW:
@@ -248,8 +266,10 @@ def _level_sample(data4, meta, row, face, lvl, s, t):
     nl = meta[2]
     base = 4 + 3 * (face * nl + lvl)
     off, w, h = meta[base], meta[base + 1], meta[base + 2]
-    u = _sanitize(s * w)
-    v = _sanitize(t * h)
+    # Hardware: NV_texture_rectangle: rectangle coordinates are already in texels.
+    rect = meta[0] == RECT_KIND
+    u = _sanitize(s if rect else s * w)
+    v = _sanitize(t if rect else t * h)
     if int(row[ROW.FILTER]) == FILTERS["point"]:
         i = np.floor(u).astype(np.int64)
         j = np.floor(v).astype(np.int64)
@@ -335,7 +355,8 @@ def sample(texture, sampler, coords, lod=None):
     texture : Texture
     sampler : SamplerState
     coords : array_like (N, 2) or (N, 3)
-        Normalized (s, t) for 2D textures (extra components ignored); a direction (x, y, z) for
+        Normalized (s, t) for 2D textures, texel (s, t) for rectangle textures (extra
+        components ignored); a direction (x, y, z) for
         cube maps (need not be normalized). Apply `project` first for texldp. NaN reads as 0,
         coordinates beyond ±2^24 texels clamp (`retrogpu.formats.texel.COORD_LIMIT`).
     lod : array_like (N,) or float or None
@@ -352,6 +373,7 @@ def sample(texture, sampler, coords, lod=None):
     coords = np.asarray(coords, dtype=np.float64)
     if coords.ndim == 1:
         coords = coords[None]
+    check_rect_sampler(texture, sampler)
     need = 3 if texture.kind == "cube" else 2
     if coords.ndim != 2 or coords.shape[1] < need:
         raise FormatError(f"{texture.kind} sampling needs coordinates of shape (N, {need}), got {coords.shape}")

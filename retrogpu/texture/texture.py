@@ -22,7 +22,7 @@ from ..formats import texel as _texel
 
 __all__ = ["Texture"]
 
-_KINDS = ("2d", "cube")
+_KINDS = ("2d", "cube", "rect")
 _FACES = 6
 
 
@@ -38,7 +38,9 @@ class Texture:
     Attributes
     ----------
     format : retrogpu.formats.texel.TexelFormat
-    kind : {"2d", "cube"}
+    kind : {"2d", "cube", "rect"}
+        ``"rect"``: an NV_texture_rectangle texture, sampled at texel coordinates
+        ([0, W] x [0, H]), one level only, clamp/border addressing only.
     width, height : int
         Size of level 0.
     convention : str
@@ -57,6 +59,9 @@ class Texture:
             raise FormatError(f"unknown signed convention {convention!r}; use one of {_texel.CONVENTIONS}")
         if hilo_third not in _texel.HILO_THIRD:
             raise FormatError(f"hilo_third must be one of {_texel.HILO_THIRD}, got {hilo_third!r}")
+        if kind == "rect" and len(chain) > 1:
+            # Hardware: NV_texture_rectangle: rectangle textures have no mipmaps.
+            raise FormatError("a rectangle texture has no mip levels; pass mips=False")
         self.kind = kind
         self.convention = convention
         self.hilo_third = hilo_third
@@ -81,7 +86,8 @@ class Texture:
             ``H x W x C`` (2D) or ``6 x N x N x C`` (cube) floats in the format's channel order
             (see the module docstring).
         format : str or TexelFormat
-        kind : {"2d", "cube"}
+        kind : {"2d", "cube", "rect"}
+            ``"rect"`` is a 2D array addressed in texel units (no mips).
         mips : bool or list
             False: one level. True: a box-filtered chain down to 1x1 (power-of-two sizes only;
             each level averages 2x2 decoded texels of the level above in float64 and encodes the
@@ -166,13 +172,13 @@ class Texture:
         nch = len(fmt.channels)
         if kind not in _KINDS:
             raise FormatError(f"texture kind must be one of {_KINDS}, got {kind!r}")
-        want = 3 if kind == "2d" else 4
+        want = 4 if kind == "cube" else 3
         if a.ndim == want - 1 and nch == 1:
             a = a[..., None]
-        if kind == "2d" and a.ndim == 3:
+        if kind != "cube" and a.ndim == 3:
             a = a[None]
         if a.ndim != 4 or a.shape[-1] != nch:
-            shape = ("H x W" if kind == "2d" else "6 x N x N") + f" x {nch}"
+            shape = ("6 x N x N" if kind == "cube" else "H x W") + f" x {nch}"
             raise FormatError(f"{fmt.name} {kind} texture wants an array {shape} "
                               f"(channels {','.join(fmt.channels)}), got shape {np.shape(array)}")
         if kind == "cube" and (a.shape[0] != _FACES or a.shape[1] != a.shape[2]):
@@ -217,7 +223,7 @@ class Texture:
     # ---------------------------------------------------------------- views
 
     def _view(self, a):
-        return a[0] if self.kind == "2d" else a
+        return a if self.kind == "cube" else a[0]
 
     @property
     def num_levels(self) -> int:
@@ -264,7 +270,7 @@ class Texture:
         """Flat arrays for `retrogpu.texture.fast.sample_packed`: ``(data, meta)``.
 
         ``data`` is float64, RGBA per texel, faces then levels, rows top to bottom. ``meta`` is
-        int64: [kind (0 = 2D, 1 = cube), faces, levels, hemisphere flag, then per (face, level)
+        int64: [kind (0 = 2D, 1 = cube, 2 = rectangle), faces, levels, hemisphere flag, then per (face, level)
         offset-in-texels, width, height]. The blue of a signed HILO format is left at its default
         here; with ``hilo_third="hemisphere"`` the sampler computes it after filtering.
         """
@@ -272,7 +278,7 @@ class Texture:
             nf = self._chain[0].shape[0]
             nl = len(self._chain)
             hemi = int(self.hilo_third == "hemisphere" and self.format.hilo and self.format.signed)
-            meta = [1 if self.kind == "cube" else 0, nf, nl, hemi]
+            meta = [{"2d": 0, "cube": 1, "rect": 2}[self.kind], nf, nl, hemi]
             parts = []
             offset = 0
             for f in range(nf):

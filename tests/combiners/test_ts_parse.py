@@ -46,13 +46,14 @@ VALID = [v for v in VALID if "rectangle" not in v]
 
 
 @pytest.mark.parametrize("text", RECT)
-def test_rectangle_lookups_parse_but_are_refused_when_lowered(text):
+def test_rectangle_lookups_round_trip_and_lower_to_rect_texld(text):
     from retrogpu.combiners.ts import parse_source
+    from retrogpu.ir.program import Op
     src = parse_source(text)
     assert parse_source(src.to_text()) == src
-    with pytest.raises(retrogpu.ShaderValidationError, match="rectangle") as ei:
-        parse(text, "r.ts")
-    assert ei.value.line == 2 and ei.value.col > 1
+    dims = [i.attr("dim") for i in parse(text, "r.ts").instrs if i.op is Op.TEXLD]
+    assert dims.count("rect") == sum(text.count(op) for op in ("texture_rectangle", "offset_rectangle",
+                                                                   "rectangle_2of2"))
 
 
 @pytest.mark.parametrize("text", VALID)
