@@ -1,24 +1,59 @@
 """Keep numba's on-disk cache honest across modules.
 
-Quirk: numba's cache (``cache=True``) checks only the stamp (mtime, size) of the file that defines
-a function (numba docs, "Notes on Caching": functions are not recompiled when a function or
-global they use changes in another file). Our kernels call njit code and read constants from
-other modules, so an edit to ``formats/kernels.py`` would otherwise leave a stale executor
-kernel on disk. ``refresh`` gives the defining file a newer mtime than its dependencies, which
-makes numba's own stamp check see a change and recompile.
+Quirk: numba's cache (``cache=True``) is keyed on the defining file alone (numba 0.68 stamps it
+with a hash of that file's source; docs, "Notes on Caching": a change in another file that a
+cached function calls or reads a global from is not detected). Our kernels inline njit code and
+constants from other modules, so an edit to ``formats/kernels.py`` would otherwise leave a stale
+executor kernel on disk. ``guard`` keeps a digest of the dependencies beside each module's cache
+and empties the module's cache index when the digest changes, so numba recompiles.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 
 
-def refresh(module_file: str, *dependencies: str) -> None:
-    """Make ``module_file`` at least as new as every file in ``dependencies`` (numba recompiles)."""
+def _digest(files) -> str:
+    h = hashlib.sha256()
+    for f in sorted(files):
+        with open(f, "rb") as fh:
+            h.update(fh.read())
+    return h.hexdigest()
+
+
+def guard(module_file: str, dependencies, namespace: dict) -> None:
+    """Flush the on-disk cache of every cached dispatcher in ``namespace`` when a dependency changed.
+
+    ``dependencies`` are the source files whose njit code or constants the module's kernels use.
+    Uses numba's per-function cache object (``dispatcher._cache``: its path and ``flush()``);
+    where numba does not expose them, nothing is done.
+    """
     try:
-        own = os.stat(module_file).st_mtime_ns
-        newest = max(os.stat(d).st_mtime_ns for d in dependencies)
-        if newest > own:
-            os.utime(module_file, ns=(newest, newest))
+        digest = _digest(dependencies)
     except OSError:
-        pass  # a read-only install cannot have been edited: nothing can be stale
+        return
+    here = namespace.get("__name__")
+    own = [d for d in namespace.values()
+           if getattr(getattr(d, "py_func", None), "__module__", None) == here]  # not imported ones
+    caches = [getattr(d, "_cache", None) for d in own]
+    caches = [c for c in caches if c is not None and getattr(c, "_cache_path", None)]
+    if not caches:
+        return
+    stamp = os.path.join(caches[0]._cache_path, os.path.basename(module_file) + ".deps")
+    try:
+        with open(stamp) as fh:
+            if fh.read() == digest:
+                return
+    except OSError:
+        pass
+    for cache in caches:
+        try:
+            cache.flush()
+        except (AttributeError, OSError):
+            pass
+    try:
+        with open(stamp, "w") as fh:
+            fh.write(digest)
+    except OSError:
+        pass  # a read-only install: nothing there can have been edited

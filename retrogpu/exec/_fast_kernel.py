@@ -22,7 +22,6 @@ from ..formats import kernels as _kernels
 from ..texture import fast as _texfast
 from . import fast as _fast
 
-_jitcache.refresh(__file__, _kernels.__file__, _texfast.__file__, _fast.__file__)
 
 # opcodes and modifier codes as compile-time constants
 MOV, ADD, SUB, MUL, MAD, LRP = (OPCODE[o] for o in (Op.MOV, Op.ADD, Op.SUB, Op.MUL, Op.MAD, Op.LRP))
@@ -461,3 +460,7 @@ def interpret(code, fpar, rows, attrs, uni, n_slots, n_attr, n_uni, tdata, tmeta
             m = min(tile, n - p0)
             _tile(code, fpar, rows, attrs, uni, n_attr, n_uni, n_slots, tdata, tmeta, toff, moff, srow, tsize,
                   out_slots, depth_slot, exact, p0, m, R, S, ST, PC, lod, o4, live, stage_instr, out, alive, depth)
+
+
+_jitcache.guard(__file__, [_kernels.__file__, _kernels._base.__file__, _texfast.__file__,
+                          _texfast._texel.__file__, _texfast._sampler.__file__, _fast.__file__], globals())

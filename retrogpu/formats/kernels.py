@@ -35,7 +35,6 @@ from .base import (KIND_FIXED, ROW_DENORMALS, ROW_EMAX, ROW_EMIN, ROW_HI, ROW_KI
                    ROW_MAN_BITS, ROW_MAX_VALUE, ROW_MIN_NORMAL, ROW_OVERFLOW, ROW_ROUNDING, ROW_SCALE,
                    ROW_TIE_WINDOW)
 
-_jitcache.refresh(__file__, _base.__file__)
 
 __all__ = ["ROW_LEN", "quantize_scalar", "quantize_inplace", "quantize_array", "encode_array", "decode_array",
            "q16", "q16_array"]
@@ -579,3 +578,6 @@ def decode_array(codes, out, row, nbits):
     """``out[:] = decode(codes)`` (float64) for 1-D contiguous bit patterns of a float format."""
     _dec_float(codes, out, int(row[ROW_MAN_BITS]), int(row[ROW_EMIN]), int(row[ROW_EMAX]),
                bool(row[ROW_DENORMALS]), nbits)
+
+
+_jitcache.guard(__file__, [_base.__file__], globals())

@@ -26,7 +26,6 @@ from .. import _jitcache
 from ..formats import texel as _texel
 from . import sampler as _sampler
 
-_jitcache.refresh(__file__, _texel.__file__, _sampler.__file__)
 
 __all__ = ["sample_packed", "sample_one", "sample4", "sample_tile", "project_inplace"]
 
@@ -302,3 +301,6 @@ def project_inplace(coords, q, out):
     for p in range(coords.shape[0]):
         for k in range(coords.shape[1]):
             out[p, k] = coords[p, k] / q[p]
+
+
+_jitcache.guard(__file__, [_texel.__file__, _sampler.__file__], globals())
