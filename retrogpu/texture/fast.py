@@ -179,8 +179,202 @@ def _levels(mip, nl, bias, lod):
     return int(fl), frac, 2 if frac != 0.0 else 1
 
 
+# ------------------------------------------------------------------ specialised loops
+# Perf: the common cases (2D, one level read, point or bilinear, clamp/clamp or wrap/wrap) get
+# loops of their own with the address modes as constants, branch-free selects instead of the
+# generic per-pixel branches, and the index arithmetic in float64 (exact: every index is an
+# integer of magnitude <= COORD_LIMIT + 1 < 2^53). Same float64 operations on the coordinates
+# and texels, in the same order, as `_run_generic`; the tests check them bit for bit.
+_CLAMP, _WRAP = _sampler.ADDRESS_MODES["clamp"], _sampler.ADDRESS_MODES["wrap"]
+_POINT, _LINEAR = _sampler.FILTERS["point"], _sampler.FILTERS["linear"]
+
+
+@njit(cache=True, inline="always")
+def _san(u):
+    # `_sanitize` as selects: NaN -> 0, then clamp to +-COORD_LIMIT
+    u = 0.0 if u != u else u
+    u = -_LIM if u < -_LIM else u
+    return _LIM if u > _LIM else u
+
+
+@njit(cache=True, inline="always")
+def _fidx(fi, nf, n1, mode):
+    # `_address` (clamp or wrap) of the integer-valued float fi, as a float. Wrap: fi - n*floor(fi/n)
+    # is Python's fi % n exactly: |fi| <= 2^24 + 1, so fl(fi/n) is within |fi/n|*2^-53 < 1/n of
+    # fi/n and never crosses the integer floor(fi/n); the product and difference are exact.
+    if mode == _WRAP:
+        return fi - nf * np.floor(fi / nf)
+    fi = 0.0 if fi < 0.0 else fi
+    return n1 if fi > n1 else fi
+
+
+@njit(cache=True, inline="always")
+def _fnext(fi, r, nf, n1, mode):
+    # the address of fi + 1, given r, the address of fi: wrap (r + 1) % n without a division
+    if mode == _WRAP:
+        r = r + 1.0
+        return 0.0 if r >= nf else r
+    return _fidx(fi + 1.0, nf, n1, mode)
+
+
+@njit(cache=True, inline="always")
+def _sel(p, q, w):
+    # `_lerp` as a select (the product is computed and dropped when w == 0, as p is exact then)
+    v = p + w * (q - p)
+    return p if w == 0.0 else v
+
+
+@njit(cache=True, inline="always")
+def _point_loop(data, off, w, h, PC, res, m, au, av):
+    # Two passes so the first vectorises: the flat texel index of every pixel (an exact integer
+    # in float64) into res[3], then the gather. res[3] as scratch is safe: pass 1 reads only
+    # PC[0:2] and the executor's PC is either another (4, tile) block or res itself.
+    wf = float(w)
+    hf = float(h)
+    w1 = float(w - 1)
+    h1 = float(h - 1)
+    of = float(off)
+    for q in range(m):
+        u = _san(PC[0, q] * wf)
+        v = _san(PC[1, q] * hf)
+        ii = _fidx(np.floor(u), wf, w1, au)
+        jj = _fidx(np.floor(v), hf, h1, av)
+        res[3, q] = of + jj * wf + ii
+    for q in range(m):
+        p = np.uint64(res[3, q]) * np.uint64(4)
+        res[0, q] = data[p]
+        res[1, q] = data[p + np.uint64(1)]
+        res[2, q] = data[p + np.uint64(2)]
+        res[3, q] = data[p + np.uint64(3)]
+
+
+@njit(cache=True, inline="always")
+def _linear_loop(data, off, w, h, PC, res, m, au, av, quant, wb, half):
+    # Pass 1 (vectorises): weights a, b into res[0], res[1]; 4 * index(T00) + code into res[2],
+    # code 0/1/2 for index(T10) - index(T00) = 0 / 1 / 1 - w; index(T01) into res[3] (exact
+    # integers in float64). Pass 2: the taps, skipping what a zero weight drops exactly.
+    wf = float(w)
+    hf = float(h)
+    w1 = float(w - 1)
+    h1 = float(h - 1)
+    of = float(off)
+    scale = 2.0 ** wb
+    for q in range(m):
+        u = _san(PC[0, q] * wf)
+        v = _san(PC[1, q] * hf)
+        x = u - 0.5
+        y = v - 0.5
+        fx = np.floor(x)
+        fy = np.floor(y)
+        a = x - fx
+        b = y - fy
+        if quant:
+            a = np.floor(a * scale + half) / scale
+            b = np.floor(b * scale + half) / scale
+            fx = fx + 1.0 if a >= 1.0 else fx
+            fy = fy + 1.0 if b >= 1.0 else fy
+            a = 0.0 if a >= 1.0 else a
+            b = 0.0 if b >= 1.0 else b
+        i0 = _fidx(fx, wf, w1, au)
+        j0 = _fidx(fy, hf, h1, av)
+        di = _fnext(fx, i0, wf, w1, au) - i0
+        j1 = _fnext(fy, j0, hf, h1, av)
+        code = 1.0 if di == 1.0 else (0.0 if di == 0.0 else 2.0)
+        res[0, q] = a
+        res[1, q] = b
+        res[2, q] = (of + j0 * wf + i0) * 4.0 + code
+        res[3, q] = of + j1 * wf + i0
+    w1u = np.uint64(w - 1)
+    for q in range(m):
+        a = res[0, q]
+        b = res[1, q]
+        k = np.uint64(res[2, q])
+        code = k & np.uint64(3)
+        p00 = (k >> np.uint64(2)) * np.uint64(4)
+        # index(T10) - index(T00) as a uint64 difference (wraps modulo 2^64 like the sum)
+        d = ((code & np.uint64(1)) - (code >> np.uint64(1)) * w1u) * np.uint64(4)
+        p10 = p00 + d
+        if b == 0.0:
+            if a == 0.0:
+                for c in range(4):
+                    res[c, q] = data[p00 + np.uint64(c)]
+            else:
+                for c in range(4):
+                    t00 = data[p00 + np.uint64(c)]
+                    res[c, q] = t00 + a * (data[p10 + np.uint64(c)] - t00)
+        else:
+            p01 = np.uint64(res[3, q]) * np.uint64(4)
+            p11 = p01 + d
+            for c in range(4):
+                k0 = np.uint64(c)
+                t00 = data[p00 + k0]
+                t01 = data[p01 + k0]
+                top = _sel(t00, data[p10 + k0], a)
+                bot = _sel(t01, data[p11 + k0], a)
+                res[c, q] = top + b * (bot - top)
+
+
+@njit(cache=True)
+def _point_cc(data, off, w, h, PC, res, m):
+    _point_loop(data, off, w, h, PC, res, m, _CLAMP, _CLAMP)
+
+
+@njit(cache=True)
+def _point_ww(data, off, w, h, PC, res, m):
+    _point_loop(data, off, w, h, PC, res, m, _WRAP, _WRAP)
+
+
+@njit(cache=True)
+def _linear_cc(data, off, w, h, PC, res, m):
+    _linear_loop(data, off, w, h, PC, res, m, _CLAMP, _CLAMP, False, 0.0, 0.0)
+
+
+@njit(cache=True)
+def _linear_ww(data, off, w, h, PC, res, m):
+    _linear_loop(data, off, w, h, PC, res, m, _WRAP, _WRAP, False, 0.0, 0.0)
+
+
+@njit(cache=True)
+def _linear_cc_q(data, off, w, h, PC, res, m, wb, half):
+    _linear_loop(data, off, w, h, PC, res, m, _CLAMP, _CLAMP, True, wb, half)
+
+
+@njit(cache=True)
+def _linear_ww_q(data, off, w, h, PC, res, m, wb, half):
+    _linear_loop(data, off, w, h, PC, res, m, _WRAP, _WRAP, True, wb, half)
+
+
 @njit(cache=True)
 def _run(data, meta, st, PC, lod, res, m, nc):
+    # Dispatch once per call: a specialised loop where one exists, else `_run_generic`.
+    filt, au, av, wb, half = st[0], st[1], st[2], st[3], st[4]
+    mip, cube, nl, hemi, rect = st[6], st[8], st[9], st[10], st[11]
+    # one level read for every pixel whatever its lod: `_levels` returns (0, 0.0, 1) exactly then
+    if not (cube or rect or hemi) and (mip == 0 or nl == 1) and au == av and (au == _CLAMP or au == _WRAP):
+        off, w, h = meta[4], meta[5], meta[6]
+        wrap = au == _WRAP
+        if filt == _POINT:
+            if wrap:
+                _point_ww(data, off, w, h, PC, res, m)
+            else:
+                _point_cc(data, off, w, h, PC, res, m)
+            return
+        if filt == _LINEAR:
+            if wb >= 0:
+                if wrap:
+                    _linear_ww_q(data, off, w, h, PC, res, m, wb, half)
+                else:
+                    _linear_cc_q(data, off, w, h, PC, res, m, wb, half)
+            elif wrap:
+                _linear_ww(data, off, w, h, PC, res, m)
+            else:
+                _linear_cc(data, off, w, h, PC, res, m)
+            return
+    _run_generic(data, meta, st, PC, lod, res, m, nc)
+
+
+@njit(cache=True)
+def _run_generic(data, meta, st, PC, lod, res, m, nc):
     # The whole per-pixel body inside the pixel loop of one function. Perf: numba increfs array
     # arguments on entry of every call and an inlined helper increfs them per iteration (atomic
     # ops, measured ~35 % of the time in bench/sampling.py), so no helper here takes an array.
