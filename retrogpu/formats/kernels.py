@@ -36,7 +36,7 @@ from .base import (KIND_FIXED, ROW_DENORMALS, ROW_EMAX, ROW_EMIN, ROW_HI, ROW_KI
                    ROW_TIE_WINDOW)
 
 
-__all__ = ["ROW_LEN", "quantize_scalar", "quantize_inplace", "quantize_array", "encode_array", "decode_array",
+__all__ = ["ROW_LEN", "quantize_scalar", "quantize_inplace", "round_fp32", "is_fp32_row", "quantize_array", "encode_array", "decode_array",
            "q16", "q16_array"]
 
 # Range constants of the exact product (see `retrogpu.formats.fixed`, which forms it with
@@ -52,6 +52,8 @@ _F64_SIGN = -0x8000000000000000  # the sign bit as int64
 _F32_ABS = 0x7FFFFFFF
 _F32_EXP_ALL = 0x7F800000
 _F32_MAN = 0x007FFFFF
+_F32_MAN_BITS, _F32_EMIN, _F32_EMAX = 23, -126, 127  # binary32 parameters (fast path test)
+_F32_DROPPED = (1 << (52 - _F32_MAN_BITS)) - 1  # float64 mantissa bits binary32 drops
 # binary16 thresholds as float32 bit patterns.
 _H_OVERFLOW = 0x477FF000  # 65520: rounds to inf
 _H_MIN_NORMAL = 0x38800000  # 2**-14
@@ -356,9 +358,39 @@ def _loop_float(buf, man, emin, emax, mode, denorm, saturate, maxv, minnorm):
 
 
 @njit(cache=True)
+def round_fp32(x):
+    """FP32 (IEEE binary32: nearest-even, subnormals, overflow to inf) rounding of one float64,
+    as float64: the same bits as ``quantize_scalar(x, FP32.kernel_row())``, branch-free.
+
+    One rounding of the float64 value is exactly the hardware float64 -> float32 conversion;
+    a NaN keeps `_nan64`'s payload rule (the conversion would also set the quiet bit).
+    """
+    v = np.float64(x)
+    u = _f64_bits(v)
+    r = _f64_bits(np.float64(np.float32(v)))
+    nanb = u & ~_F32_DROPPED
+    nanb = nanb | (_F32_DROPPED + 1 if (nanb & _F64_MAN) == 0 else np.int64(0))
+    return _bits_f64(nanb if (u & _F64_ABS) > _F64_EXP_ALL else r)
+
+
+@njit(cache=True)
+def _loop_fp32(buf):
+    for i in range(buf.shape[0]):
+        buf[i] = round_fp32(buf[i])
+
+
+@njit(cache=True)
 def _loop_q16(buf):
     for i in range(buf.shape[0]):
         buf[i] = q16(np.float32(buf[i]))
+
+
+@njit(cache=True)
+def is_fp32_row(row):
+    """True when ``row`` is IEEE binary32 exactly (`round_fp32` applies)."""
+    return (row[ROW_KIND] != KIND_FIXED and row[ROW_MAN_BITS] == _F32_MAN_BITS and row[ROW_EMIN] == _F32_EMIN
+            and row[ROW_EMAX] == _F32_EMAX and row[ROW_ROUNDING] == 0 and row[ROW_DENORMALS] != 0.0
+            and row[ROW_OVERFLOW] == 0.0)
 
 
 @njit(cache=True)
@@ -383,6 +415,9 @@ def quantize_inplace(buf, row):
     saturate = row[ROW_OVERFLOW] != 0.0
     if buf.itemsize == 4 and man == 10 and emin == -14 and emax == 15 and mode == 0 and denorm and not saturate:
         _loop_q16(buf)  # IEEE binary16 on float32: the integer fast path
+        return
+    if buf.itemsize == 8 and is_fp32_row(row):
+        _loop_fp32(buf)
         return
     if buf.itemsize == 8:
         _loop_float64(buf, man, emin, mode, denorm, saturate, row[ROW_MAX_VALUE], row[ROW_MIN_NORMAL])
