@@ -12,6 +12,13 @@ and decodes the texture and sampler once; ``sample4(data, meta, row, c0, c1, c2,
 pixel as (r, g, b, a); ``sample_one(..., out4)`` writes one pixel into ``out4``. The per-pixel calls
 pay numba's refcounting of the array arguments on every call (`bench/sampling.py`: ~7x slower than
 ``sample_tile``).
+
+``sample_tile`` and ``sample_packed`` pick a loop once per call (`_plan`): 2D textures read at one
+level (one level, or mip "none"), no hemisphere, point or bilinear (with or without weight
+quantization), clamp/clamp or wrap/wrap get specialised loops (`bench/sampling.py`: 3-6x faster
+than the generic loop on a blur's row reads); everything else runs the generic loop `_run_generic`.
+Both give the same bits. In the specialised loops res[0..3, :m] is scratch before it is written,
+so ``res`` must be either ``PC`` itself or not overlap it.
 """
 
 from __future__ import annotations
@@ -344,33 +351,48 @@ def _linear_ww_q(data, off, w, h, PC, res, m, wb, half):
     _linear_loop(data, off, w, h, PC, res, m, _WRAP, _WRAP, True, wb, half)
 
 
+#: `_plan` codes: which loop `_run` takes.
+PLAN_GENERIC, PLAN_POINT_CC, PLAN_POINT_WW, PLAN_LINEAR_CC, PLAN_LINEAR_WW, PLAN_LINEAR_CC_Q, PLAN_LINEAR_WW_Q = range(7)
+
+
+@njit(cache=True)
+def _plan(meta, st):
+    # The loop for this texture and sampler (PLAN_*), decided once per call.
+    filt, au, av, wb = st[0], st[1], st[2], st[3]
+    mip, cube, nl, hemi, rect = st[6], st[8], st[9], st[10], st[11]
+    # one level read for every pixel whatever its lod: `_levels` returns (0, 0.0, 1) exactly then
+    if (cube or rect or hemi) or not (mip == 0 or nl == 1) or au != av or not (au == _CLAMP or au == _WRAP):
+        return PLAN_GENERIC
+    wrap = au == _WRAP
+    if filt == _POINT:
+        return PLAN_POINT_WW if wrap else PLAN_POINT_CC
+    if filt == _LINEAR:
+        if wb >= 0:
+            return PLAN_LINEAR_WW_Q if wrap else PLAN_LINEAR_CC_Q
+        return PLAN_LINEAR_WW if wrap else PLAN_LINEAR_CC
+    return PLAN_GENERIC
+
+
 @njit(cache=True)
 def _run(data, meta, st, PC, lod, res, m, nc):
     # Dispatch once per call: a specialised loop where one exists, else `_run_generic`.
-    filt, au, av, wb, half = st[0], st[1], st[2], st[3], st[4]
-    mip, cube, nl, hemi, rect = st[6], st[8], st[9], st[10], st[11]
-    # one level read for every pixel whatever its lod: `_levels` returns (0, 0.0, 1) exactly then
-    if not (cube or rect or hemi) and (mip == 0 or nl == 1) and au == av and (au == _CLAMP or au == _WRAP):
-        off, w, h = meta[4], meta[5], meta[6]
-        wrap = au == _WRAP
-        if filt == _POINT:
-            if wrap:
-                _point_ww(data, off, w, h, PC, res, m)
-            else:
-                _point_cc(data, off, w, h, PC, res, m)
-            return
-        if filt == _LINEAR:
-            if wb >= 0:
-                if wrap:
-                    _linear_ww_q(data, off, w, h, PC, res, m, wb, half)
-                else:
-                    _linear_cc_q(data, off, w, h, PC, res, m, wb, half)
-            elif wrap:
-                _linear_ww(data, off, w, h, PC, res, m)
-            else:
-                _linear_cc(data, off, w, h, PC, res, m)
-            return
-    _run_generic(data, meta, st, PC, lod, res, m, nc)
+    k = _plan(meta, st)
+    off, w, h = meta[4], meta[5], meta[6]
+    wb, half = st[3], st[4]
+    if k == PLAN_POINT_CC:
+        _point_cc(data, off, w, h, PC, res, m)
+    elif k == PLAN_POINT_WW:
+        _point_ww(data, off, w, h, PC, res, m)
+    elif k == PLAN_LINEAR_CC:
+        _linear_cc(data, off, w, h, PC, res, m)
+    elif k == PLAN_LINEAR_WW:
+        _linear_ww(data, off, w, h, PC, res, m)
+    elif k == PLAN_LINEAR_CC_Q:
+        _linear_cc_q(data, off, w, h, PC, res, m, wb, half)
+    elif k == PLAN_LINEAR_WW_Q:
+        _linear_ww_q(data, off, w, h, PC, res, m, wb, half)
+    else:
+        _run_generic(data, meta, st, PC, lod, res, m, nc)
 
 
 @njit(cache=True)
