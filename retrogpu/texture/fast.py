@@ -196,7 +196,7 @@ _CLAMP, _WRAP = _sampler.ADDRESS_MODES["clamp"], _sampler.ADDRESS_MODES["wrap"]
 _POINT, _LINEAR = _sampler.FILTERS["point"], _sampler.FILTERS["linear"]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _san(u):
     # `_sanitize` as selects: NaN -> 0, then clamp to +-COORD_LIMIT
     u = 0.0 if u != u else u
@@ -204,7 +204,7 @@ def _san(u):
     return _LIM if u > _LIM else u
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _fidx(fi, nf, n1, mode):
     # `_address` (clamp or wrap) of the integer-valued float fi, as a float. Wrap: fi - n*floor(fi/n)
     # is Python's fi % n exactly: |fi| <= 2^24 + 1, so fl(fi/n) is within |fi/n|*2^-53 < 1/n of
@@ -215,7 +215,7 @@ def _fidx(fi, nf, n1, mode):
     return n1 if fi > n1 else fi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _fnext(fi, r, nf, n1, mode):
     # the address of fi + 1, given r, the address of fi: wrap (r + 1) % n without a division
     if mode == _WRAP:
@@ -224,14 +224,14 @@ def _fnext(fi, r, nf, n1, mode):
     return _fidx(fi + 1.0, nf, n1, mode)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _sel(p, q, w):
     # `_lerp` as a select (the product is computed and dropped when w == 0, as p is exact then)
     v = p + w * (q - p)
     return p if w == 0.0 else v
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _point_loop(data, off, w, h, PC, res, m, au, av):
     # Two passes so the first vectorises: the flat texel index of every pixel (an exact integer
     # in float64) into res[3], then the gather. res[3] as scratch is safe: pass 1 reads only
@@ -255,7 +255,7 @@ def _point_loop(data, off, w, h, PC, res, m, au, av):
         res[3, q] = data[p + np.uint64(3)]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _linear_loop(data, off, w, h, PC, res, m, au, av, quant, wb, half):
     # Pass 1 (vectorises): weights a, b into res[0], res[1]; 4 * index(T00) + code into res[2],
     # code 0/1/2 for index(T10) - index(T00) = 0 / 1 / 1 - w; index(T01) into res[3] (exact
@@ -321,36 +321,6 @@ def _linear_loop(data, off, w, h, PC, res, m, au, av, quant, wb, half):
                 res[c, q] = top + b * (bot - top)
 
 
-@njit(cache=True)
-def _point_cc(data, off, w, h, PC, res, m):
-    _point_loop(data, off, w, h, PC, res, m, _CLAMP, _CLAMP)
-
-
-@njit(cache=True)
-def _point_ww(data, off, w, h, PC, res, m):
-    _point_loop(data, off, w, h, PC, res, m, _WRAP, _WRAP)
-
-
-@njit(cache=True)
-def _linear_cc(data, off, w, h, PC, res, m):
-    _linear_loop(data, off, w, h, PC, res, m, _CLAMP, _CLAMP, False, 0.0, 0.0)
-
-
-@njit(cache=True)
-def _linear_ww(data, off, w, h, PC, res, m):
-    _linear_loop(data, off, w, h, PC, res, m, _WRAP, _WRAP, False, 0.0, 0.0)
-
-
-@njit(cache=True)
-def _linear_cc_q(data, off, w, h, PC, res, m, wb, half):
-    _linear_loop(data, off, w, h, PC, res, m, _CLAMP, _CLAMP, True, wb, half)
-
-
-@njit(cache=True)
-def _linear_ww_q(data, off, w, h, PC, res, m, wb, half):
-    _linear_loop(data, off, w, h, PC, res, m, _WRAP, _WRAP, True, wb, half)
-
-
 #: `_plan` codes: which loop `_run` takes.
 PLAN_GENERIC, PLAN_POINT_CC, PLAN_POINT_WW, PLAN_LINEAR_CC, PLAN_LINEAR_WW, PLAN_LINEAR_CC_Q, PLAN_LINEAR_WW_Q = range(7)
 
@@ -379,18 +349,20 @@ def _run(data, meta, st, PC, lod, res, m, nc):
     k = _plan(meta, st)
     off, w, h = meta[4], meta[5], meta[6]
     wb, half = st[3], st[4]
+    # Perf: numba compiles the loops once per literal (address modes, quantization on/off), so
+    # the modes are constants inside them.
     if k == PLAN_POINT_CC:
-        _point_cc(data, off, w, h, PC, res, m)
+        _point_loop(data, off, w, h, PC, res, m, _CLAMP, _CLAMP)
     elif k == PLAN_POINT_WW:
-        _point_ww(data, off, w, h, PC, res, m)
+        _point_loop(data, off, w, h, PC, res, m, _WRAP, _WRAP)
     elif k == PLAN_LINEAR_CC:
-        _linear_cc(data, off, w, h, PC, res, m)
+        _linear_loop(data, off, w, h, PC, res, m, _CLAMP, _CLAMP, False, wb, half)
     elif k == PLAN_LINEAR_WW:
-        _linear_ww(data, off, w, h, PC, res, m)
+        _linear_loop(data, off, w, h, PC, res, m, _WRAP, _WRAP, False, wb, half)
     elif k == PLAN_LINEAR_CC_Q:
-        _linear_cc_q(data, off, w, h, PC, res, m, wb, half)
+        _linear_loop(data, off, w, h, PC, res, m, _CLAMP, _CLAMP, True, wb, half)
     elif k == PLAN_LINEAR_WW_Q:
-        _linear_ww_q(data, off, w, h, PC, res, m, wb, half)
+        _linear_loop(data, off, w, h, PC, res, m, _WRAP, _WRAP, True, wb, half)
     else:
         _run_generic(data, meta, st, PC, lod, res, m, nc)
 
