@@ -252,7 +252,8 @@ def fast_ref(tex, smp, W, H, taps, frac):
     ys, xs = np.mgrid[0:H, 0:W]
     d = taps - 1 - taps // 2
     c = np.stack([((xs + 0.5 + frac + d) / W).ravel(), ((ys + 0.5 + frac) / H).ravel()], axis=1)
-    return sample(tex, smp, c).T
+    with np.errstate(invalid="ignore"):  # inf texels: the dropped p + 0 * (inf - p) is NaN
+        return sample(tex, smp, c).T
 
 
 def make_cases(rng):
