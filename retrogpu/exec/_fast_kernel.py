@@ -4,17 +4,14 @@ One kernel, compiled once and cached on disk; the program arrives as data (see
 `retrogpu.exec.fast.encode` for the layout). Semantics mirror `retrogpu.exec.reference`
 operation for operation.
 
-Layout of the per-thread register block ``R[slot, channel, pixel]``: the program's slots
-(interpolants, uniforms, writable registers), then ``N_SCRATCH`` slots for fetched (modified or
-aliased) sources, then the staged results of multi-writer bundles. Every operand is a
-(slot, channel) pair, so an unmodified source is read in place through its swizzle.
+Each thread owns a block of rows ``R[row, pixel]``: a zero row, 12 scratch rows, then the rows
+`encode` allocated. An operand is a row index per channel; every instruction writes rows no
+operand of it reads (SSA), so the loops vectorize and bundles need no staging.
 
-Perf notes (numba 0.68, measured on the 2-core machine, ``bench/executor.py``):
-- numba increfs the array arguments of every call; with two threads, arrays both threads pass
-  (the program, the texture) bounce one cache line between the cores. Each thread therefore
-  copies the small program arrays once, and only TEXLD passes the shared texture arrays.
-- Loops are over one channel of one slot (1-D views) with the loop-invariant choices (zmul, the
-  destination modifiers) taken outside, so LLVM vectorizes them.
+Perf notes (numba 0.68, measured on the 2-core machine, ``bench/executor.py``): numba increfs the
+array arguments of every call, and with two threads, arrays both threads pass (the program, the
+texture) bounce one cache line between the cores; so each thread copies the small program arrays
+once, and only TEXLD passes the shared texture arrays.
 """
 
 from __future__ import annotations
@@ -24,12 +21,12 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..formats.kernels import quantize_inplace, round_fp32
+from ..formats.kernels import is_fp32_row, quantize_inplace, round_fp32
 from ..ir.ops import Op, SrcMod
 from ..texture.fast import _face_coords, sample_tile
-from .fast import (C_BIAS, C_BSTART, C_DST, C_END, C_FMT, C_FUSE, C_HOIST, C_KILL, C_MASK, C_NOQ, C_NSRC, C_OP, C_PROJ,
-                   C_RES, C_SAT, C_SHIFT, C_SMP, C_SRC, C_UNI, C_ZMUL, F_ATZERO, F_BIAS, F_SCALE, MODCODE,
-                   N_SCRATCH, OPCODE, S_FETCH, SRC_W)
+from .fast import (C_BIAS, C_CBLOCK, C_D, C_FMT, C_FUSE, C_HOIST, C_KILL, C_MASK, C_NOQ, C_NSRC, C_OP, C_PROJ,
+                   C_SAT, C_SCALAR, C_SHIFT, C_SMP, C_SRC, C_ZMUL, F_ATZERO, F_BIAS, F_SCALE, MODCODE, N_FIXED,
+                   OPCODE, S_FETCH, S_UNI, SCRATCH, SRC_W, ZERO_ROW)
 from .. import _jitcache
 from ..formats import kernels as _kernels
 from ..texture import fast as _texfast
@@ -88,245 +85,230 @@ def _trig(x, sine):
 
 
 @njit(cache=True)
-def _operand(code, i, si, sc, c):
-    """(slot, channel) that channel ``c`` of source ``si`` reads: the register through its
-    swizzle, or the fetched copy in scratch slot ``sc + si``."""
+def _operand(code, i, si, c):
+    """The row channel ``c`` of source ``si`` reads: its own, or the fetched copy in scratch."""
     base = C_SRC + si * SRC_W
     if code[i, base + S_FETCH] != 0:
-        return sc + si, c
-    return code[i, base], code[i, base + 1 + c]
+        return SCRATCH + 4 * si + c
+    return code[i, base + c]
 
 
 @njit(cache=True)
-def _fetch(code, i, si, R, sc, m, need):
-    """Source ``si`` through its swizzle and modifiers into scratch slot ``sc + si``."""
+def _fetch(code, i, si, R, m, need):
+    """Source ``si``'s channels ``need`` (after the swizzle) through its modifiers into scratch."""
     base = C_SRC + si * SRC_W
-    slot = code[i, base]
-    S = R[sc + si]
     for c in range(4):
         if not (need >> c) & 1:
             continue
-        src = R[slot, code[i, base + 1 + c]]
-        dst = S[c]
+        x = SCRATCH + 4 * si + c
+        src = code[i, base + c]
         for t in range(m):
-            dst[t] = src[t]
-    for mi in range(code[i, base + 5]):
-        md = code[i, base + 6 + mi]
-        for c in range(4):
-            if not (need >> c) & 1:
-                continue
-            x = S[c]
+            R[x, t] = R[src, t]
+        for mi in range(code[i, base + 4]):
+            md = code[i, base + 5 + mi]
             if md == M_NEG:
                 for t in range(m):
-                    x[t] = -x[t]
+                    R[x, t] = -R[x, t]
             elif md == M_ABS:
                 for t in range(m):
-                    x[t] = abs(x[t])
+                    R[x, t] = abs(R[x, t])
             elif md == M_BIAS:
                 for t in range(m):
-                    x[t] = x[t] - 0.5
+                    R[x, t] = R[x, t] - 0.5
             elif md == M_BX2:
                 for t in range(m):
-                    x[t] = 2.0 * x[t] - 1.0
+                    R[x, t] = 2.0 * R[x, t] - 1.0
             elif md == M_COMP:
                 for t in range(m):
-                    x[t] = 1.0 - x[t]
+                    R[x, t] = 1.0 - R[x, t]
             elif md == M_X2:
                 for t in range(m):
-                    x[t] = 2.0 * x[t]
+                    R[x, t] = 2.0 * R[x, t]
             elif md == M_UNSIGNED:
                 for t in range(m):
-                    v = x[t]
-                    x[t] = v if v > 0.0 else 0.0
+                    v = R[x, t]
+                    R[x, t] = v if v > 0.0 else 0.0
             else:
                 for t in range(m):
-                    x[t] = _sat(x[t])
+                    R[x, t] = _sat(R[x, t])
 
 
 @njit(cache=True)
-def _per_channel(op, zm, d, a, b, e, m):
-    """One channel of the ops MOV..DIVZ: d[t] = op(a[t], b[t], e[t])."""
+def _per_channel(op, zm, R, d, a, b, e, m):
+    """One channel of the ops MOV..DIVZ: R[d, t] = op(R[a, t], R[b, t], R[e, t])."""
     if op == MOV:
         for t in range(m):
-            d[t] = a[t]
+            R[d, t] = R[a, t]
     elif op == ADD:
         for t in range(m):
-            d[t] = a[t] + b[t]
+            R[d, t] = R[a, t] + R[b, t]
     elif op == SUB:
         for t in range(m):
-            d[t] = a[t] - b[t]
+            R[d, t] = R[a, t] - R[b, t]
     elif op == MUL:
         if zm:
             for t in range(m):
-                d[t] = _zprod(a[t], b[t])
+                R[d, t] = _zprod(R[a, t], R[b, t])
         else:
             for t in range(m):
-                d[t] = a[t] * b[t]
+                R[d, t] = R[a, t] * R[b, t]
     elif op == MAD:
         if zm:
             for t in range(m):
-                d[t] = _zprod(a[t], b[t]) + e[t]
+                R[d, t] = _zprod(R[a, t], R[b, t]) + R[e, t]
         else:
             for t in range(m):
-                d[t] = a[t] * b[t] + e[t]
+                R[d, t] = R[a, t] * R[b, t] + R[e, t]
     elif op == LRP:
         if zm:
             for t in range(m):
-                x = a[t]
-                d[t] = _zprod(x, b[t]) + _zprod(1.0 - x, e[t])
+                x = R[a, t]
+                R[d, t] = _zprod(x, R[b, t]) + _zprod(1.0 - x, R[e, t])
         else:
             for t in range(m):
-                x = a[t]
-                d[t] = x * b[t] + (1.0 - x) * e[t]
+                x = R[a, t]
+                R[d, t] = x * R[b, t] + (1.0 - x) * R[e, t]
     elif op == MIN:
         for t in range(m):
-            x = a[t]
-            y = b[t]
-            d[t] = x if x < y else y
+            x = R[a, t]
+            y = R[b, t]
+            R[d, t] = x if x < y else y
     elif op == MAX:
         for t in range(m):
-            x = a[t]
-            y = b[t]
-            d[t] = x if x > y else y
+            x = R[a, t]
+            y = R[b, t]
+            R[d, t] = x if x > y else y
     elif op == SLT:
         for t in range(m):
-            d[t] = 1.0 if a[t] < b[t] else 0.0
+            R[d, t] = 1.0 if R[a, t] < R[b, t] else 0.0
     elif op == SGE:
         for t in range(m):
-            d[t] = 1.0 if a[t] >= b[t] else 0.0
+            R[d, t] = 1.0 if R[a, t] >= R[b, t] else 0.0
     elif op == CMP:
         for t in range(m):
-            d[t] = b[t] if a[t] >= 0.0 else e[t]
+            R[d, t] = R[b, t] if R[a, t] >= 0.0 else R[e, t]
     elif op == CND:
         for t in range(m):
-            d[t] = b[t] if a[t] > 0.5 else e[t]
+            R[d, t] = R[b, t] if R[a, t] > 0.5 else R[e, t]
     elif op == CNDGE:
         for t in range(m):
-            d[t] = b[t] if a[t] >= 0.5 else e[t]
+            R[d, t] = R[b, t] if R[a, t] >= 0.5 else R[e, t]
     elif op == FRC:
         for t in range(m):
-            x = a[t]
-            d[t] = x - np.floor(x)
+            x = R[a, t]
+            R[d, t] = x - np.floor(x)
     elif op == ABS:
         for t in range(m):
-            d[t] = abs(a[t])
+            R[d, t] = abs(R[a, t])
     else:  # DIVZ
         for t in range(m):
-            y = b[t]
-            d[t] = 1.0 if y == 0.0 else a[t] / y
+            y = R[b, t]
+            R[d, t] = 1.0 if y == 0.0 else R[a, t] / y
 
 
 @njit(cache=True)
-def _per_channel_fp32(op, zm, d, a, b, e, m):
+def _c32(v):
+    # FP32 rounding of an arithmetic result: the float32 conversion. Exact: a NaN an x86 add or
+    # multiply returns is quiet, and for quiet NaNs the conversion keeps `round_fp32`'s payload.
+    return np.float64(np.float32(v))
+
+
+@njit(cache=True)
+def _per_channel_fp32(op, zm, R, d, a, b, e, m):
     """MOV, ADD, SUB, MUL, MAD with the FP32 destination rounding in the same loop (one pass
     instead of two; `retrogpu.exec.fast` marks them ``C_FUSE``)."""
     if op == MOV:
         for t in range(m):
-            d[t] = round_fp32(a[t])
+            R[d, t] = round_fp32(R[a, t])
     elif op == ADD:
         for t in range(m):
-            d[t] = round_fp32(a[t] + b[t])
+            R[d, t] = _c32(R[a, t] + R[b, t])
     elif op == SUB:
         for t in range(m):
-            d[t] = round_fp32(a[t] - b[t])
+            R[d, t] = _c32(R[a, t] - R[b, t])
     elif op == MUL:
         if zm:
             for t in range(m):
-                d[t] = round_fp32(_zprod(a[t], b[t]))
+                R[d, t] = _c32(_zprod(R[a, t], R[b, t]))
         else:
             for t in range(m):
-                d[t] = round_fp32(a[t] * b[t])
+                R[d, t] = _c32(R[a, t] * R[b, t])
     else:  # MAD
         if zm:
             for t in range(m):
-                d[t] = round_fp32(_zprod(a[t], b[t]) + e[t])
+                R[d, t] = _c32(_zprod(R[a, t], R[b, t]) + R[e, t])
         else:
             for t in range(m):
-                d[t] = round_fp32(a[t] * b[t] + e[t])
+                R[d, t] = _c32(R[a, t] * R[b, t] + R[e, t])
 
 
 @njit(cache=True)
-def _alu(code, fpar, i, R, sc, m, live, q32):
-    """Every op but TEXLD: sources in place or fetched, the result into slot ``code[i, C_RES]``
-    (written channels only: the result may be the destination register itself)."""
+def _alu(code, fpar, i, R, m, live, q32):
+    """Every op but TEXLD, into the destination rows (written channels only)."""
     op = code[i, C_OP]
     zm = code[i, C_ZMUL] != 0
-    rs = code[i, C_RES]
-    wm = code[i, C_MASK] if rs >= 0 else 15
-    need = wm if op <= DIVZ else 15
+    wm = code[i, C_MASK]
     ns = code[i, C_NSRC]
     for si in range(ns):
         if code[i, C_SRC + si * SRC_W + S_FETCH] != 0:
-            _fetch(code, i, si, R, sc, m, need)
+            _fetch(code, i, si, R, m, wm if op <= DIVZ else 15)
     if op <= DIVZ:
         for c in range(4):
             if not (wm >> c) & 1:
                 continue
-            s0, c0 = _operand(code, i, 0, sc, c)
-            a = R[s0, c0]
+            a = _operand(code, i, 0, c)
             b = a
             e = a
             if ns > 1:
-                s1, c1 = _operand(code, i, 1, sc, c)
-                b = R[s1, c1]
+                b = _operand(code, i, 1, c)
             if ns > 2:
-                s2, c2 = _operand(code, i, 2, sc, c)
-                e = R[s2, c2]
+                e = _operand(code, i, 2, c)
             if q32:
-                _per_channel_fp32(op, zm, R[rs, c], a, b, e, m)
+                _per_channel_fp32(op, zm, R, code[i, C_D + c], a, b, e, m)
             else:
-                _per_channel(op, zm, R[rs, c], a, b, e, m)
+                _per_channel(op, zm, R, code[i, C_D + c], a, b, e, m)
         return
-    # the other ops read up to four channels of each source per pixel, before writing any
-    sa0, ca0 = _operand(code, i, 0, sc, 0)
-    sa1, ca1 = _operand(code, i, 0, sc, 1)
-    sa2, ca2 = _operand(code, i, 0, sc, 2)
-    sa3, ca3 = _operand(code, i, 0, sc, 3)
-    a0 = R[sa0, ca0]
-    a1 = R[sa1, ca1]
-    a2 = R[sa2, ca2]
-    a3 = R[sa3, ca3]
-    b0 = a0
-    b1 = a0
-    b2 = a0
-    b3 = a0
-    if ns > 1:
-        sb0, cb0 = _operand(code, i, 1, sc, 0)
-        sb1, cb1 = _operand(code, i, 1, sc, 1)
-        sb2, cb2 = _operand(code, i, 1, sc, 2)
-        sb3, cb3 = _operand(code, i, 1, sc, 3)
-        b0 = R[sb0, cb0]
-        b1 = R[sb1, cb1]
-        b2 = R[sb2, cb2]
-        b3 = R[sb3, cb3]
-    e0 = a0
-    if ns > 2:
-        se0, ce0 = _operand(code, i, 2, sc, 0)
-        e0 = R[se0, ce0]
+    # the other ops: up to four channels of each source per pixel
+    a0 = _operand(code, i, 0, 0)
+    a1 = _operand(code, i, 0, 1)
+    a2 = _operand(code, i, 0, 2)
+    a3 = _operand(code, i, 0, 3)
+    b0 = _operand(code, i, 1, 0)
+    b1 = _operand(code, i, 1, 1)
+    b2 = _operand(code, i, 1, 2)
+    b3 = _operand(code, i, 1, 3)
     if op == TEXKILL:
         km = code[i, C_KILL]
         for t in range(m):
-            if ((km & 1 and a0[t] < 0.0) or (km & 2 and a1[t] < 0.0) or (km & 4 and a2[t] < 0.0)
-                    or (km & 8 and a3[t] < 0.0)):
+            if ((km & 1 and R[a0, t] < 0.0) or (km & 2 and R[a1, t] < 0.0) or (km & 4 and R[a2, t] < 0.0)
+                    or (km & 8 and R[a3, t] < 0.0)):
                 live[t] = 0
         return
-    res = R[rs]
+    d0 = code[i, C_D]
+    d1 = code[i, C_D + 1]
+    d2 = code[i, C_D + 2]
+    d3 = code[i, C_D + 3]
+    if code[i, C_SCALAR] != 0:
+        # one row for every written channel: the first one's
+        c = 0
+        while not (wm >> c) & 1:
+            c += 1
+        d0 = code[i, C_D + c]
     if op == DP2ADD or op == DP3 or op == DP4:
+        e0 = _operand(code, i, 2, 0)
         for t in range(m):
-            d = _prod(a0[t], b0[t], zm) + _prod(a1[t], b1[t], zm)
+            d = _prod(R[a0, t], R[b0, t], zm) + _prod(R[a1, t], R[b1, t], zm)
             if op == DP2ADD:
-                d = d + e0[t]
+                d = d + R[e0, t]
             else:
-                d = d + _prod(a2[t], b2[t], zm)
+                d = d + _prod(R[a2, t], R[b2, t], zm)
                 if op == DP4:
-                    d = d + _prod(a3[t], b3[t], zm)
-            for c in range(4):
-                if (wm >> c) & 1:
-                    res[c, t] = d
+                    d = d + _prod(R[a3, t], R[b3, t], zm)
+            R[d0, t] = d
     elif op == RCP or op == RSQ or op == LOG or op == EXP or op == POW:
         z = fpar[i, F_ATZERO]
         for t in range(m):
-            x = a0[t]
+            x = R[a0, t]
             if op == RCP:
                 d = z if x == 0.0 else 1.0 / x
             elif op == RSQ:
@@ -336,59 +318,54 @@ def _alu(code, fpar, i, R, sc, m, live, q32):
             elif op == EXP:
                 d = 2.0 ** x
             else:
-                d = abs(x) ** b0[t]
-            for c in range(4):
-                if (wm >> c) & 1:
-                    res[c, t] = d
+                d = abs(x) ** R[b0, t]
+            R[d0, t] = d
     elif op == NRM:
         z = fpar[i, F_ATZERO]
         for t in range(m):
-            x = a0[t]
-            y = a1[t]
-            w = a2[t]
-            q = a3[t]
+            x = R[a0, t]
+            y = R[a1, t]
+            w = R[a2, t]
             f = x * x + y * y + w * w
             k = 1.0 / math.sqrt(f) if f != 0.0 else z
             if wm & 1:
-                res[0, t] = x * k
+                R[d0, t] = x * k
             if wm & 2:
-                res[1, t] = y * k
+                R[d1, t] = y * k
             if wm & 4:
-                res[2, t] = w * k
+                R[d2, t] = w * k
             if wm & 8:
-                res[3, t] = q * k
+                R[d3, t] = R[a3, t] * k
     elif op == SINCOS:
-        ds = code[i, C_DST]
+        oz = code[i, C_SRC + 2 * SRC_W + 2]
+        ow = code[i, C_SRC + 2 * SRC_W + 3]
         for t in range(m):
-            x = a0[t]
-            oz = R[ds, 2, t]
-            ow = R[ds, 3, t]
+            x = R[a0, t]
             if wm & 1:
-                res[0, t] = _trig(x, False)
+                R[d0, t] = _trig(x, False)
             if wm & 2:
-                res[1, t] = _trig(x, True)
+                R[d1, t] = _trig(x, True)
             if wm & 4:
-                res[2, t] = oz
+                R[d2, t] = R[oz, t]
             if wm & 8:
-                res[3, t] = ow
+                R[d3, t] = R[ow, t]
     elif op == CRS:
-        ds = code[i, C_DST]
+        ow = code[i, C_SRC + 2 * SRC_W + 3]
         for t in range(m):
-            x0 = a0[t]
-            x1 = a1[t]
-            x2 = a2[t]
-            y0 = b0[t]
-            y1 = b1[t]
-            y2 = b2[t]
-            ow = R[ds, 3, t]
+            x0 = R[a0, t]
+            x1 = R[a1, t]
+            x2 = R[a2, t]
+            y0 = R[b0, t]
+            y1 = R[b1, t]
+            y2 = R[b2, t]
             if wm & 1:
-                res[0, t] = x1 * y2 - x2 * y1
+                R[d0, t] = x1 * y2 - x2 * y1
             if wm & 2:
-                res[1, t] = x2 * y0 - x0 * y2
+                R[d1, t] = x2 * y0 - x0 * y2
             if wm & 4:
-                res[2, t] = x0 * y1 - x1 * y0
+                R[d2, t] = x0 * y1 - x1 * y0
             if wm & 8:
-                res[3, t] = ow
+                R[d3, t] = R[ow, t]
 
 
 @njit(cache=True)
@@ -419,25 +396,23 @@ def _quad_lod(PC, lod, m, w, h, cube):
 
 
 @njit(cache=True)
-def _texld(code, i, R, sc, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod):
+def _texld(code, i, R, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod):
     s = code[i, C_SMP]
     k = code[i, C_PROJ]
-    rs = code[i, C_RES]
-    wm = code[i, C_MASK]
-    if code[i, C_SRC + S_FETCH] != 0:
-        _fetch(code, i, 0, R, sc, m, 15)
-        PC = R[sc]
+    cb = code[i, C_CBLOCK]
+    if cb < 0:
+        # modified, scattered or projected coordinates: assembled in scratch rows 0..3
+        _fetch(code, i, 0, R, m, 15)
+        cb = SCRATCH
         if k > 0:
-            q = PC[k - 1]
+            q = R[cb + k - 1]
             for c in range(k - 1):
-                x = PC[c]
+                x = R[cb + c]
                 for t in range(m):
                     x[t] = x[t] / q[t]
-    else:
-        PC = R[code[i, C_SRC]]
+    PC = R[cb:cb + 4]
     data = tdata[toff[s]:toff[s + 1]]
     meta = tmeta[moff[s]:moff[s + 1]]
-    row = srow[s]
     mipped = tsize[s, 2] != 0.0
     if mipped:
         _quad_lod(PC, lod, m, tsize[s, 0], tsize[s, 1], meta[0] == 1)
@@ -449,147 +424,125 @@ def _texld(code, i, R, sc, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod):
         for t in range(m):
             lod[t] = lod[t] + w[t]
     lv = lod if (mipped or code[i, C_BIAS] != 0) else zlod
-    if wm == 15:
-        sample_tile(data, meta, row, PC, lv, R[rs], m)
-    else:
-        tmp = R[sc + 1]
-        sample_tile(data, meta, row, PC, lv, tmp, m)
-        for c in range(4):
-            if (wm >> c) & 1:
-                d = R[rs, c]
-                x = tmp[c]
-                for t in range(m):
-                    d[t] = x[t]
+    rb = code[i, C_D]
+    sample_tile(data, meta, srow[s], PC, lv, R[rb:rb + 4], m)
 
 
 @njit(cache=True)
-def _dst(code, fpar, i, R, rows, m, exact):
-    """``+ bias``, ``* 2**shift``, saturate, then the rounding, on the written channels."""
+def _dst(code, fpar, rows, i, R, m, exact):
+    """``+ bias``, ``* 2**shift``, saturate, then the rounding, on the written rows."""
     mask = code[i, C_MASK]
     bias = fpar[i, F_BIAS]
     scale = fpar[i, F_SCALE]
     shift = code[i, C_SHIFT]
     sat = code[i, C_SAT] != 0
-    rs = code[i, C_RES]
     quant = not exact and code[i, C_NOQ] == 0
-    row = rows[code[i, C_FMT]]
+    f = code[i, C_FMT]
+    fp32 = quant and is_fp32_row(rows[f])
     for c in range(4):
         if not (mask >> c) & 1:
             continue
-        v = R[rs, c, :m]
+        r = code[i, C_D + c]
         if bias != 0.0:
             for t in range(m):
-                v[t] = v[t] + bias
+                R[r, t] = R[r, t] + bias
         if shift != 0:
             for t in range(m):
-                v[t] = v[t] * scale
+                R[r, t] = R[r, t] * scale
         if sat:
             for t in range(m):
-                v[t] = _sat(v[t])
-        if quant:
-            quantize_inplace(v, row)
+                R[r, t] = _sat(R[r, t])
+        if fp32:
+            for t in range(m):
+                R[r, t] = round_fp32(R[r, t])
+        elif quant:
+            quantize_inplace(R[r, :m], rows[f])
+        if code[i, C_SCALAR] != 0:
+            break               # one row serves every written channel
 
 
 @njit(cache=True)
-def _broadcast(code, i, R, width):
-    # a uniform result, computed on pixel 0, to the whole tile
-    rs = code[i, C_RES]
-    mask = code[i, C_MASK]
-    for c in range(4):
-        if (mask >> c) & 1:
-            x = R[rs, c]
-            v = x[0]
-            for t in range(1, width):
-                x[t] = v
+def _alu_dst(code, fpar, rows, i, R, m, live, exact):
+    fused = not exact and code[i, C_FUSE] != 0
+    _alu(code, fpar, i, R, m, live, fused)
+    if code[i, C_OP] != TEXKILL and not fused:
+        _dst(code, fpar, rows, i, R, m, exact)
 
 
 @njit(cache=True)
-def _commit(code, i, R, m):
-    # the end of bundle i: staged results into their registers, in bundle order
-    for j in range(code[i, C_BSTART], i + 1):
-        rs = code[j, C_RES]
-        ds = code[j, C_DST]
-        if ds < 0 or rs == ds or code[j, C_HOIST] != 0:
-            continue
-        mask = code[j, C_MASK]
-        for c in range(4):
-            if (mask >> c) & 1:
-                d = R[ds, c]
-                x = R[rs, c]
-                for t in range(m):
-                    d[t] = x[t]
-
-
-@njit(cache=True)
-def _chunk(code, fpar, rows, attrs, uni, n_slots, n_all, n_attr, n_uni, zslots, tdata, tmeta, toff, moff, srow,
-           tsize, out_slots, depth_slot, exact, tile, t0, t1, out, alive, depth):
-    """Tiles t0..t1-1 on one thread: hoisted instructions once, then every tile."""
+def _chunk(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, tmeta, toff, moff, srow, tsize,
+           exact, tile, t0, t1, out, alive, depth):
+    """Tiles t0..t1-1 on one thread: constants and hoisted instructions once, then every tile."""
     n = alive.shape[0]
-    R = np.zeros((n_all, 4, tile))
+    R = np.zeros((n_rows, tile))
     lod = np.zeros(tile)
     zlod = np.zeros(tile)
     live = np.ones(tile, dtype=np.uint8)
-    sc = n_slots
     ni = code.shape[0]
-    for k in range(n_uni):
+    for k in range(crow.shape[0]):
         for c in range(4):
-            v = uni[k, c]
-            x = R[n_attr + k, c]
-            for t in range(tile):
-                x[t] = v
+            r = crow[k, c]
+            if r >= 0:
+                v = uni[k, c]
+                x = R[r]
+                for t in range(tile):
+                    x[t] = v
     for i in range(ni):
         if code[i, C_HOIST] != 0:
-            _alu(code, fpar, i, R, sc, 1, live, False)
-            _dst(code, fpar, i, R, rows, 1, exact)
-            _broadcast(code, i, R, tile)
+            _alu_dst(code, fpar, rows, i, R, tile, live, exact)
+    for i in range(ni):
+        # 0 * inf = 0 (zmul) cannot apply to a product with a uniform finite non-zero factor:
+        # that product is NaN only for a NaN operand, which zmul leaves alone
+        op = code[i, C_OP]
+        if (op == MUL or op == MAD) and code[i, C_ZMUL] != 0:
+            for si in range(2):
+                base = C_SRC + si * SRC_W
+                if code[i, base + S_UNI] != 0 and code[i, base + S_FETCH] == 0:
+                    ok = True
+                    for c in range(4):
+                        if (code[i, C_MASK] >> c) & 1:
+                            x = R[code[i, base + c], 0]
+                            if x == 0.0 or not math.isfinite(x):
+                                ok = False
+                    if ok:
+                        code[i, C_ZMUL] = 0
     for ti in range(t0, t1):
         p0 = ti * tile
         m = min(tile, n - p0)
-        for k in range(n_attr):
+        for k in range(arow.shape[0]):
             for c in range(4):
-                x = R[k, c]
-                for t in range(m):
-                    x[t] = attrs[k, p0 + t, c]
-        for z in range(zslots.shape[0]):
-            for c in range(4):
-                x = R[zslots[z], c]
-                for t in range(m):
-                    x[t] = 0.0
+                r = arow[k, c]
+                if r >= 0:
+                    x = R[r]
+                    for t in range(m):
+                        x[t] = attrs[k, p0 + t, c]
         for t in range(m):
             live[t] = 1
         for i in range(ni):
-            if code[i, C_HOIST] == 0:
-                op = code[i, C_OP]
-                mi = 1 if code[i, C_UNI] != 0 else m
-                fused = not exact and code[i, C_FUSE] != 0
-                if op == TEXLD:
-                    _texld(code, i, R, sc, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod)
-                else:
-                    _alu(code, fpar, i, R, sc, mi, live, fused)
-                if code[i, C_DST] >= 0:
-                    if not fused:
-                        _dst(code, fpar, i, R, rows, mi, exact)
-                    if mi == 1:
-                        _broadcast(code, i, R, m)
-            if code[i, C_END] != 0 and code[i, C_BSTART] != i:
-                _commit(code, i, R, m)
-        for o in range(out_slots.shape[0]):
-            s = out_slots[o]
+            if code[i, C_HOIST] != 0:
+                continue
+            # only TEXLD takes the texture arrays (each array argument costs refcounting per call)
+            if code[i, C_OP] == TEXLD:
+                _texld(code, i, R, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod)
+                _dst(code, fpar, rows, i, R, m, exact)
+            else:
+                _alu_dst(code, fpar, rows, i, R, m, live, exact)
+        for o in range(orow.shape[0]):
             for c in range(4):
-                x = R[s, c]
+                x = R[orow[o, c]]
                 for t in range(m):
                     out[o, p0 + t, c] = x[t]
         for t in range(m):
             alive[p0 + t] = live[t]
-        if depth_slot >= 0:
-            x = R[depth_slot, 0]
+        if drow >= 0:
+            x = R[drow]
             for t in range(m):
                 depth[p0 + t] = x[t]
 
 
 @njit(cache=True, parallel=True)
-def interpret(code, fpar, rows, attrs, uni, n_slots, n_all, n_attr, n_uni, zslots, tdata, tmeta, toff, moff, srow,
-              tsize, out_slots, depth_slot, exact, tile, nthreads, out, alive, depth):
+def interpret(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, tmeta, toff, moff, srow, tsize,
+              exact, tile, nthreads, out, alive, depth):
     """Run the encoded program over every pixel (see `retrogpu.exec.fast.encode`)."""
     n = alive.shape[0]
     ntiles = (n + tile - 1) // tile
@@ -598,9 +551,9 @@ def interpret(code, fpar, rows, attrs, uni, n_slots, n_all, n_attr, n_uni, zslot
         t0 = ch * ntiles // nchunks
         t1 = (ch + 1) * ntiles // nchunks
         # per-thread copies of the small arrays (see the module docstring)
-        _chunk(code.copy(), fpar.copy(), rows.copy(), attrs, uni.copy(), n_slots, n_all, n_attr, n_uni,
-               zslots.copy(), tdata, tmeta.copy(), toff.copy(), moff.copy(), srow.copy(), tsize.copy(),
-               out_slots.copy(), depth_slot, exact, tile, t0, t1, out, alive, depth)
+        _chunk(code.copy(), fpar.copy(), rows.copy(), attrs, uni.copy(), crow.copy(), arow.copy(), orow.copy(),
+               drow, n_rows, tdata, tmeta.copy(), toff.copy(), moff.copy(), srow.copy(), tsize.copy(), exact, tile,
+               t0, t1, out, alive, depth)
 
 
 _jitcache.guard(__file__, [_kernels.__file__, _kernels._base.__file__, _texfast.__file__,

@@ -1,36 +1,32 @@
 """The numba executor: a tile interpreter compiled once and cached on disk.
 
 The program is **data**: `encode` turns an assigned `Program` into integer arrays (opcode,
-register slots, swizzles, modifiers, write masks, format indices) plus float parameters, and one
+rows, modifiers, write masks, format indices) plus float parameters, and one
 ``@njit(parallel=True, cache=True)`` kernel interprets it. A shader never seen before therefore
-costs no compile. Registers are per-tile arrays ``R[slot, channel, pixel]`` of a tile of
-``TILE`` pixels (a multiple of the 2x2 quad, so LOD differences stay inside a tile); each
-instruction runs as a tight loop over the tile; tiles run in parallel (``prange``).
+costs no compile. Each thread holds a block of rows ``R[row, pixel]`` for a tile of ``TILE``
+pixels (a multiple of the 2x2 quad, so LOD differences stay inside a tile); each instruction runs
+as tight loops over the tile, one per written channel; tiles run in parallel (``prange``).
 
-Every value is float64 and every write rounds through `retrogpu.formats.kernels`; only the
-written channels are fetched, computed and rounded; sampling goes through
-`retrogpu.texture.fast.sample_tile` (one call per TEXLD and tile). The semantics are those of
-`retrogpu.exec.reference` (same float64 operations in the same order), which the tests check bit
-for bit.
+Every value is float64 and every write rounds through `retrogpu.formats.kernels`; sampling goes
+through `retrogpu.texture.fast.sample_tile` (one call per TEXLD and tile). The semantics are
+those of `retrogpu.exec.reference` (same float64 operations in the same order), which the tests
+check bit for bit.
 
-What `encode` decides once per program, so the tiles do less (each step keeps the reference's
-bits; the differential tests cover them):
+`encode` compiles the straight-line program to rows once (cached per program):
 
-- a source without modifiers is read in place, through its swizzle, unless the instruction writes
-  the same register in a way that would clobber it first; only modified sources are copied;
-- an instruction writes its destination directly unless another instruction of its bundle reads
-  or writes that register (then it is staged and committed at the bundle's end);
-- ``op X`` followed by ``mov Y, X`` (full masks, no modifiers, a rounding that cannot change the
-  value, X dead afterwards) is one ``op Y``;
-- an instruction whose sources are all uniform (constants, or registers only such instructions
-  wrote) and whose destination it alone writes is **hoisted**: computed once per thread, not per
-  tile;
-- only registers read before they are written are zeroed per tile.
+- **one row per channel value, written once** (SSA renaming): a destination channel gets a new
+  row, unwritten channels keep theirs, so no instruction reads a row it writes (the loops
+  vectorize), a bundle needs no staging, and a register never written reads a shared zero row;
+- rows are reused once their last reader has run (liveness per bundle);
+- ``mov`` whose rounding cannot change the value (no modifiers) is a renaming, not a copy; a
+  scalar result (dp3, rcp ...) is one row for every written channel;
+- instructions whose inputs are all uniform (constants, and results of such instructions) are
+  **hoisted**: run once per thread, not per tile; results nobody reads are not computed;
+- the channels an instruction writes get consecutive rows, so a TEXLD samples straight from
+  its coordinate rows into four fresh rows; modified or scattered sources are copied to scratch.
 """
 
 from __future__ import annotations
-
-from dataclasses import replace
 
 import numpy as np
 
@@ -43,14 +39,10 @@ __all__ = ["run", "encode", "TILE"]
 
 #: Pixels per tile (a multiple of 4: whole quads).
 TILE = 512
-#: Instructions per bundle the kernel stages before committing.
-MAX_BUNDLE = 32
 #: Runs of at most this many tiles use one thread: waking numba's worker threads cost ~7 ms per
 #: call (measured on the 2-core machine, numba 0.68, a 224-pixel draw: 7.8 ms on 2 threads,
 #: 0.9 ms on 1), more than 8 tiles of work.
 SERIAL_TILES = 8
-#: Scratch slots after the registers: three fetched sources, then the staged results.
-N_SCRATCH = 3
 
 OPS = list(Op)
 OPCODE = {op: i for i, op in enumerate(OPS)}
@@ -60,13 +52,23 @@ _IDX = {c: i for i, c in enumerate(CHANNELS)}
 PER_CHANNEL = frozenset(OPS[:OPS.index(Op.DIVZ) + 1])
 #: Ops whose FP32 rounding the kernel does in the op's own loop.
 _FUSED = frozenset((Op.MOV, Op.ADD, Op.SUB, Op.MUL, Op.MAD))
+#: Ops that compute only some channels (the others pass through from the destination).
+_PASS = {Op.SINCOS: {0, 1}, Op.CRS: {0, 1, 2}}
+#: Ops with one result value for every written channel.
+_SCALAR = frozenset((Op.DP2ADD, Op.DP3, Op.DP4, Op.RCP, Op.RSQ, Op.LOG, Op.EXP, Op.POW))
+
+# Fixed rows: the zero row, then scratch: 4 channels for each of 3 fetched sources (the TEXLD
+# coordinate copy is source 0's four rows).
+ZERO_ROW = 0
+SCRATCH = 1
+N_FIXED = SCRATCH + 12
 
 # code[] columns
-C_OP, C_DST, C_RES, C_MASK, C_SHIFT, C_SAT, C_FMT, C_END, C_BSTART, C_NSRC, C_SMP, C_PROJ, C_BIAS, C_ZMUL, \
-    C_KILL, C_NOQ, C_UNI, C_HOIST, C_FUSE = range(19)
-C_SRC = 19                # per source: slot, 4 swizzle, nmods, 4 mods, fetch flag
+C_OP, C_MASK, C_SHIFT, C_SAT, C_FMT, C_NSRC, C_SMP, C_PROJ, C_BIAS, C_ZMUL, C_KILL, C_NOQ, C_FUSE, C_HOIST, \
+    C_SCALAR, C_CBLOCK, C_D = range(17)
+C_SRC = C_D + 4           # per source: 4 rows (channels after the swizzle), nmods, 4 mods, fetch, uniform
 SRC_W = 11
-S_FETCH = 10
+S_FETCH, S_UNI = 9, 10
 N_COLS = C_SRC + 3 * SRC_W
 # fparam[] columns
 F_BIAS, F_ATZERO, F_SCALE = range(3)
@@ -78,158 +80,247 @@ _PROGRAMS: dict = {}
 _TEXDATA: dict = {}
 
 
-def _texld_channels(ins, projected) -> set:
-    """Coordinate channels a TEXLD uses: s, t (2D, rectangle), r too for cube, volume and a
-    texture-decided ``auto``; q for a bias or a divide by w; the divisor of a projection."""
-    chans = {0, 1} if ins.attr("dim", "auto") in ("1d", "2d", "rect") else {0, 1, 2}
+def _projection(ins, projected) -> int:
     k = _PROJECT[ins.attr("project", "none")]
     if k == -1:
         k = int(projected.get(ins.attr("sampler", 0), 0) or 0)
-    if k > 0:
-        chans |= set(range(k))
-    if ins.attr("bias", False):
-        chans.add(3)
-    return chans
+    return k
 
 
-def _reads(ins, projected=None):
-    """(register, channel set) pairs an instruction reads, its destination's old value included."""
-    out = []
-    per_channel = ins.op in PER_CHANNEL
-    for s in ins.srcs:
-        if ins.op is Op.TEXLD:
-            chans = {_IDX[s.swizzle[c]] for c in _texld_channels(ins, projected or {})}
-        elif per_channel and ins.dst is not None:
-            chans = {_IDX[s.swizzle[_IDX[c]]] for c in ins.dst.mask}
-        elif ins.op is Op.TEXKILL:
-            chans = {_IDX[s.swizzle[_IDX[c]]] for c in ins.attr("comps", "xyz")}
-        else:
-            chans = {_IDX[c] for c in s.swizzle}
-        out.append((s.reg, chans))
-    if ins.op is Op.SINCOS:
-        out.append((ins.dst.reg, {_IDX[c] for c in ins.dst.mask if c in "zw"}))
-    elif ins.op is Op.CRS:
-        out.append((ins.dst.reg, {_IDX[c] for c in ins.dst.mask if c == "w"}))
-    return [(r, c) for r, c in out if c]
+def _needed(ins, projected) -> list:
+    """Per source, the channels (before the swizzle) the instruction uses."""
+    op = ins.op
+    mask = {_IDX[c] for c in ins.dst.mask} if ins.dst is not None else set()
+    if op in PER_CHANNEL:
+        return [mask] * len(ins.srcs)
+    if op is Op.TEXLD:
+        # s, t (2D, rectangle), r too for cube, volume and a texture-decided "auto"; q for a
+        # bias; the divisor and the divided channels of a projection
+        chans = {0, 1} if ins.attr("dim", "auto") in ("1d", "2d", "rect") else {0, 1, 2}
+        k = _projection(ins, projected)
+        if k > 0:
+            chans |= set(range(k))
+        if ins.attr("bias", False):
+            chans.add(3)
+        return [chans]
+    if op is Op.TEXKILL:
+        return [{_IDX[c] for c in ins.attr("comps", "xyz")}]
+    if op is Op.DP2ADD:
+        return [{0, 1}, {0, 1}, {0}]
+    if op in (Op.DP3, Op.CRS):
+        return [{0, 1, 2}] * len(ins.srcs)
+    if op is Op.DP4:
+        return [{0, 1, 2, 3}] * 2
+    if op is Op.NRM:
+        return [{0, 1, 2} | mask]
+    return [{0}] * len(ins.srcs)        # rcp rsq log exp pow sincos: the .x of each source
 
 
-def _fuse_moves(program: Program) -> Program:
-    """``op X`` then ``mov Y, X`` (each alone in its bundle, full masks, no modifiers, the mov's
-    rounding idempotent, X read nowhere else and not an output) becomes ``op Y``."""
-    bundles = [list(b) for b in program.bundles]
-    known = _known_formats(program)
-    flat_index = []
-    k = 0
-    for b in bundles:
-        flat_index.append(k)
-        k += len(b)
-    readers: dict = {}
-    for bi, b in enumerate(bundles):
-        for ins in b:
-            for reg, _ in _reads(ins):
-                readers.setdefault(reg, []).append(bi)
-    keep_out = set(program.outputs) | ({Reg(File.DEPTHOUT, 0)} if program.depth_output else set())
-    out = []
-    skip = False
-    for bi, b in enumerate(bundles):
-        if skip:
-            skip = False
-            continue
-        if len(b) == 1 and bi + 1 < len(bundles) and len(bundles[bi + 1]) == 1:
-            a, m = b[0], bundles[bi + 1][0]
-            ok = (a.dst is not None and a.op not in (Op.SINCOS, Op.CRS) and a.dst.mask == "xyzw"
-                  and m.op is Op.MOV and m.dst.mask == "xyzw" and not (m.dst.sat or m.dst.shift or m.dst.bias)
-                  and m.srcs[0].reg == a.dst.reg and m.srcs[0].swizzle == "xyzw" and not m.srcs[0].mods
-                  and a.dst.reg.file.writable and a.dst.reg not in keep_out
-                  and readers.get(a.dst.reg) == [bi + 1] and m.dst.fmt == a.dst.fmt
-                  and _idempotent(m, known[flat_index[bi + 1]]))
-            if ok:
-                out.append((replace(a, dst=replace(a.dst, reg=m.dst.reg)),))
-                skip = True
-                continue
-        out.append(tuple(b))
-    if len(out) == len(bundles):
-        return program
-    return program.with_bundles([type(program.bundles[0])(tuple(b)) for b in out])
+class _Rows:
+    """Row allocation: the fixed rows, permanent rows, and reusable ones (first fit)."""
+
+    def __init__(self):
+        self.top = N_FIXED
+        self.free: list = []
+
+    def perm(self, k):
+        r = self.top
+        self.top += k
+        return r
+
+    def block(self, k):
+        free = sorted(self.free)
+        for j in range(len(free) - k + 1):
+            if free[j + k - 1] - free[j] == k - 1:
+                base = free[j]
+                for r in range(base, base + k):
+                    self.free.remove(r)
+                return base
+        return self.perm(k)
+
+    def release(self, r):
+        self.free.append(r)
 
 
 def _encode_program(program: Program, projected: dict):
-    """The program-only part of `encode` (register layout, code, parameters, format rows)."""
-    program = _fuse_moves(program)
-    attr_regs = sorted({s.reg for i in program.instrs for s in i.srcs
-                        if s.reg.file in (File.INPUT, File.TEXCOORD)})
-    uni_regs = sorted({s.reg for i in program.instrs for s in i.srcs
-                       if s.reg.file in (File.CONST, File.LITERAL, File.STATE)})
-    w_regs = set()
-    for ins in program.instrs:
-        if ins.dst is not None:
-            w_regs.add(ins.dst.reg)
-        for s in ins.srcs:
-            if s.reg.file.writable:
-                w_regs.add(s.reg)
-    w_regs |= set(program.outputs)
-    if program.depth_output:
-        w_regs.add(Reg(File.DEPTHOUT, 0))
-    w_regs = sorted(w_regs)
-    slots = {}
-    for r in attr_regs + uni_regs + w_regs:
-        slots[r] = len(slots)
-    n_slots = len(slots)
-    fmts: list = []
-    samplers = sorted({i.attr("sampler", 0) for i in program.instrs if i.op is Op.TEXLD})
-    smp_index = {s: k for k, s in enumerate(samplers)}
-    instrs = program.instrs
-    code = np.zeros((max(len(instrs), 1), N_COLS), dtype=np.int64)
-    fpar = np.zeros((max(len(instrs), 1), 3), dtype=np.float64)
+    """The program-only part of `encode`: rows, code, parameters, format rows."""
+    bundles = [tuple(b) for b in program.bundles]
+    instrs = [ins for b in bundles for ins in b]
     known = _known_formats(program)
-    writers: dict = {}
-    for ins in instrs:
-        if ins.dst is not None:
-            writers[ins.dst.reg] = writers.get(ins.dst.reg, 0) + 1
+    attr_regs = sorted({s.reg for i in instrs for s in i.srcs if s.reg.file in (File.INPUT, File.TEXCOORD)})
+    uni_regs = sorted({s.reg for i in instrs for s in i.srcs if s.reg.file in (File.CONST, File.LITERAL, File.STATE)})
+    a_index = {r: k for k, r in enumerate(attr_regs)}
+    u_index = {r: k for k, r in enumerate(uni_regs)}
 
-    # Per-tile zeroing: registers some instruction (or the output copy) reads in a channel that
-    # no earlier bundle of the tile wrote.
-    written: dict = {}
-    zero: set = set()
-    read_first: set = set()           # registers read before their first write
-    for bundle in program.bundles:
-        for ins in bundle:
-            for reg, chans in _reads(ins, projected):
-                if reg.file.writable:
-                    if not chans <= written.get(reg, set()):
-                        zero.add(reg)
-                    if reg not in written:
-                        read_first.add(reg)
-        for ins in bundle:
-            if ins.dst is not None:
-                written.setdefault(ins.dst.reg, set()).update(_IDX[c] for c in ins.dst.mask)
-    for reg in program.outputs:
-        if written.get(reg, set()) != {0, 1, 2, 3}:
-            zero.add(reg)
-    if program.depth_output and 0 not in written.get(Reg(File.DEPTHOUT, 0), set()):
-        zero.add(Reg(File.DEPTHOUT, 0))
+    # -- pass 1: SSA values per channel -------------------------------------------------------
+    # value: [kind, key, uniform, defining instruction]; kind zero | attr | const | result
+    values = [["zero", None, True, None]]
+    cur: dict = {}
+    lazy: dict = {}
 
+    def value_of(reg, c):
+        if reg.file.writable:
+            return cur.get((reg, c), 0)
+        key = (reg, c)
+        if key not in lazy:
+            is_attr = reg.file in (File.INPUT, File.TEXCOORD)
+            values.append(["attr" if is_attr else "const", key, not is_attr, None])
+            lazy[key] = len(values) - 1
+        return lazy[key]
+
+    info = []                     # per instruction: dict
+    flat = 0
+    for b, bundle in enumerate(bundles):
+        if not bundle:
+            continue
+        staged = []
+        for ins in bundle:
+            needs = _needed(ins, projected)
+            srcvals = []
+            for s, need in zip(ins.srcs, needs):
+                srcvals.append({c: value_of(s.reg, _IDX[s.swizzle[c]]) for c in need})
+            noq = ins.dst is not None and _idempotent(ins, known[flat])
+            rename = (ins.op is Op.MOV and noq and not (ins.dst.sat or ins.dst.shift or ins.dst.bias)
+                      and not ins.srcs[0].mods)
+            uniform = ins.op not in (Op.TEXLD, Op.TEXKILL) and all(
+                values[v][2] for sv in srcvals for v in sv.values())
+            if ins.op in _PASS:
+                # the untouched channels still go through the destination pipeline: their old
+                # values ride in the unused third source slot
+                keep = {_IDX[c] for c in ins.dst.mask} - _PASS[ins.op]
+                srcvals += [{}] * (2 - len(srcvals)) + [{c: value_of(ins.dst.reg, c) for c in keep}]
+                uniform = uniform and all(values[v][2] for v in srcvals[2].values())
+            info.append(dict(ins=ins, bundle=b, flat=flat, srcvals=srcvals, noq=noq, rename=rename,
+                             uniform=uniform, out={}))
+            staged.append(info[-1])
+            flat += 1
+        for it in staged:                 # a bundle writes after all of its reads
+            ins = it["ins"]
+            if ins.dst is None:
+                continue
+            mask = [_IDX[c] for c in ins.dst.mask]
+            if it["rename"]:
+                out = {c: it["srcvals"][0][c] for c in mask}
+            elif ins.op in _SCALAR:
+                values.append(["result", None, it["uniform"], it])
+                out = {c: len(values) - 1 for c in mask}
+            else:
+                chans = range(4) if ins.op is Op.TEXLD else mask
+                out = {}
+                for c in chans:
+                    values.append(["result", None, it["uniform"], it])
+                    out[c] = len(values) - 1
+            it["out"] = out
+            for c in mask:
+                cur[(ins.dst.reg, c)] = out[c]
+
+    outputs = [[cur.get((r, c), 0) for c in range(4)] for r in program.outputs]
+    depth_val = cur.get((Reg(File.DEPTHOUT, 0), 0), 0) if program.depth_output else None
+
+    # -- liveness: dead results are not computed; last reader per value ------------------------
+    live_vals = {v for o in outputs for v in o}
+    if depth_val is not None:
+        live_vals.add(depth_val)
+    for it in reversed(info):
+        ins = it["ins"]
+        if it["rename"]:
+            it["live"] = False
+            continue
+        it["live"] = ins.op is Op.TEXKILL or any(v in live_vals for v in it["out"].values())
+        if it["live"] and ins.op in PER_CHANNEL:
+            # channels nobody reads are not computed
+            keep = {c for c, v in it["out"].items() if v in live_vals}
+            it["out"] = {c: v for c, v in it["out"].items() if c in keep}
+            it["srcvals"] = [{c: v for c, v in sv.items() if c in keep} for sv in it["srcvals"]]
+        if it["live"]:
+            for sv in it["srcvals"]:
+                live_vals.update(sv.values())
+    never = len(bundles) + 1
+    last = {}
+    for o in outputs:
+        for v in o:
+            last[v] = never
+    if depth_val is not None:
+        last[depth_val] = never
+    for it in info:
+        if it["live"]:
+            for sv in it["srcvals"]:
+                for v in sv.values():
+                    last[v] = max(last.get(v, -1), it["bundle"])
+
+    # -- pass 2: rows ---------------------------------------------------------------------------
+    rows_of = {0: ZERO_ROW}
+    alloc = _Rows()
+    crow = np.full((max(len(uni_regs), 1), 4), -1, dtype=np.int64)
+    arow = np.full((max(len(attr_regs), 1), 4), -1, dtype=np.int64)
+    for v, (kind, key, _, _) in enumerate(values):
+        if kind in ("attr", "const") and v in live_vals:
+            reg, c = key
+            r = alloc.perm(1)
+            rows_of[v] = r
+            if kind == "attr":
+                arow[a_index[reg], c] = r
+            else:
+                crow[u_index[reg], c] = r
+    release_at: dict = {}
+    texlds: list = []             # (code row, sampler, format): TEXLDs whose rounding may be a no-op
+    fmts: list = []
+    samplers = sorted({it["ins"].attr("sampler", 0) for it in info if it["live"] and it["ins"].op is Op.TEXLD})
+    smp_index = {s: k for k, s in enumerate(samplers)}
+    code = np.zeros((max(len(info), 1), N_COLS), dtype=np.int64)
+    fpar = np.zeros((max(len(info), 1), 3), dtype=np.float64)
     k = 0
-    uniform: set = set()           # writable registers whose every channel is the same on all pixels
-    hoisted: set = set()
-    n_stage = 0
-    for bundle in program.bundles:
-        bundle = tuple(bundle)
-        written_uniform = []
-        if len(bundle) > MAX_BUNDLE:
-            raise ShaderValidationError(f"a bundle of {len(bundle)} instructions exceeds the fast executor's "
-                                        f"{MAX_BUNDLE}", file=program.filename, rule="bundle size")
-        bstart = k
-        staged = 0
-        for j, ins in enumerate(bundle):
+    for b in range(len(bundles)):
+        for r in release_at.pop(b, ()):
+            alloc.release(r)
+        for it in info:
+            if it["bundle"] != b or not it["live"]:
+                continue
+            ins = it["ins"]
             row = code[k]
             row[C_OP] = OPCODE[ins.op]
-            row[C_BSTART] = bstart
+            row[C_NSRC] = len(ins.srcs)
+            row[C_HOIST] = int(it["uniform"])
+            row[C_NOQ] = int(it["noq"])
+            for c in range(4):
+                row[C_D + c] = ZERO_ROW
+            needs = _needed(ins, projected)
+            for si, sv in enumerate(it["srcvals"]):
+                base = C_SRC + si * SRC_W
+                for c in range(4):
+                    v = sv.get(c)
+                    row[base + c] = rows_of[v] if v is not None else ZERO_ROW
+            for si, s in enumerate(ins.srcs):
+                base = C_SRC + si * SRC_W
+                row[base + S_UNI] = int(all(values[v][2] for v in it["srcvals"][si].values()))
+                row[base + 4] = len(s.mods)
+                if len(s.mods) > 4:
+                    raise ShaderValidationError("more than 4 source modifiers on one source",
+                                                file=program.filename, rule="modifiers")
+                for mi, m in enumerate(s.mods):
+                    row[base + 5 + mi] = MODCODE[m]
+                row[base + S_FETCH] = int(bool(s.mods))
+            if ins.op is Op.TEXLD:
+                smp = ins.attr("sampler", 0)
+                row[C_SMP] = smp_index[smp]
+                d = ins.dst
+                if not (d.bias or d.shift) and (not d.sat or _representable(d.fmt, [0.0, 1.0])):
+                    texlds.append((k, smp, d.fmt))
+                p = _projection(ins, projected)
+                row[C_PROJ] = p
+                row[C_BIAS] = int(bool(ins.attr("bias", False)))
+                base_row = row[C_SRC]
+                direct = not ins.srcs[0].mods and p == 0 and all(
+                    row[C_SRC + c] == base_row + c for c in needs[0])
+                row[C_CBLOCK] = base_row if direct else -1
+                row[C_SRC + S_FETCH] = int(not direct)
+            row[C_ZMUL] = int(bool(ins.attr("zmul", False)))
+            if ins.op is Op.TEXKILL:
+                row[C_KILL] = sum(1 << _IDX[c] for c in ins.attr("comps", "xyz"))
             d = ins.dst
-            res_slot = -1
             if d is not None:
-                row[C_DST] = slots[d.reg]
-                row[C_MASK] = sum(1 << _IDX[c] for c in d.mask)
+                row[C_MASK] = sum(1 << c for c in it["out"]) if ins.op in PER_CHANNEL else \
+                    sum(1 << _IDX[c] for c in d.mask)
                 row[C_SHIFT] = d.shift
                 row[C_SAT] = int(d.sat)
                 if d.fmt not in fmts:
@@ -237,103 +328,36 @@ def _encode_program(program: Program, projected: dict):
                 row[C_FMT] = fmts.index(d.fmt)
                 fpar[k, F_BIAS] = d.bias
                 fpar[k, F_SCALE] = 2.0 ** d.shift
-                others = [o for jj, o in enumerate(bundle) if jj != j]
-                clash = any(o.dst is not None and o.dst.reg == d.reg for o in others) or \
-                    any(reg == d.reg for o in bundle[j + 1:] for reg, _ in _reads(o))
-                if clash:
-                    res_slot = n_slots + N_SCRATCH + staged
-                    staged += 1
-                else:
-                    res_slot = slots[d.reg]
-            else:
-                row[C_DST] = -1
-                row[C_FMT] = -1
-            row[C_RES] = res_slot
-            row[C_END] = int(j == len(bundle) - 1)
-            row[C_NSRC] = len(ins.srcs)
-            per_channel = ins.op in PER_CHANNEL
-            for si, s in enumerate(ins.srcs):
-                base = C_SRC + si * SRC_W
-                row[base] = slots[s.reg]
-                for c in range(4):
-                    row[base + 1 + c] = _IDX[s.swizzle[c]]
-                row[base + 5] = len(s.mods)
-                if len(s.mods) > 4:
-                    raise ShaderValidationError("more than 4 source modifiers on one source",
-                                                file=program.filename, rule="modifiers")
-                for mi, m in enumerate(s.mods):
-                    row[base + 6 + mi] = MODCODE[m]
-                fetch = bool(s.mods)
-                if ins.op is Op.TEXLD:
-                    # the coordinates are used as a (4, tile) block, divided in place when projected
-                    # (the sampler reads a pixel's coordinates before it writes that pixel, so
-                    # `texld r0, r0` needs no copy)
-                    fetch = fetch or s.swizzle != "xyzw" or ins.attr("project", "none") != "none"
-                elif per_channel and slots[s.reg] == res_slot:
-                    # channel c is written before channel c+1 is read: a swizzle must not read a
-                    # channel this instruction has already overwritten
-                    fetch = fetch or any(s.swizzle[_IDX[c]] != c and s.swizzle[_IDX[c]] in d.mask for c in d.mask)
-                row[base + S_FETCH] = int(fetch)
-            if ins.op is Op.TEXLD:
-                smp = ins.attr("sampler", 0)
-                row[C_SMP] = smp_index[smp]
-                p = _PROJECT[ins.attr("project", "none")]
-                if p == -1:
-                    p = int(projected.get(smp, 0) or 0)
-                    if p and row[C_SRC + S_FETCH] == 0:
-                        row[C_SRC + S_FETCH] = 1
-                row[C_PROJ] = p
-                row[C_BIAS] = int(bool(ins.attr("bias", False)))
-            row[C_ZMUL] = int(bool(ins.attr("zmul", False)))
-            if ins.op is Op.TEXKILL:
-                row[C_KILL] = sum(1 << _IDX[c] for c in ins.attr("comps", "xyz"))
-            if ins.dst is not None:
-                row[C_NOQ] = int(_idempotent(ins, known[k]))
-                # FP32 destinations of per-channel ops, no destination modifiers: rounded in the op's loop
-                row[C_FUSE] = int(ins.op in _FUSED and not row[C_NOQ] and not (d.bias or d.shift or d.sat)
+                row[C_FUSE] = int(ins.op in _FUSED and not it["noq"] and not (d.bias or d.shift or d.sat)
                                   and _is_fp32(d.fmt))
-                uni_src = all(s.reg.file in (File.CONST, File.LITERAL, File.STATE) or s.reg in uniform
-                              for s in ins.srcs)
-                is_uni = uni_src and ins.op not in (Op.TEXLD, Op.TEXKILL) and \
-                    (ins.op not in (Op.SINCOS, Op.CRS) or ins.dst.reg in uniform)
-                row[C_UNI] = int(is_uni)
-                full = ins.dst.mask == "xyzw"
-                written_uniform.append((ins.dst.reg, is_uni if full else (is_uni and ins.dst.reg in uniform)))
-                # Hoisted: computed once per thread. Its register has this one writer, is never read
-                # before it, and every source is a constant or another hoisted register.
-                hoist = (is_uni and ins.op not in (Op.SINCOS, Op.CRS) and writers[ins.dst.reg] == 1
-                         and ins.dst.reg not in read_first and res_slot == slots[ins.dst.reg]
-                         and all(s.reg.file in (File.CONST, File.LITERAL, File.STATE) or s.reg in hoisted
-                                 for s in ins.srcs))
-                row[C_HOIST] = int(hoist)
-                if hoist:
-                    hoisted.add(ins.dst.reg)
+                row[C_SCALAR] = int(ins.op in _SCALAR)
+                # the new rows: one block, channels in order (a TEXLD: all four)
+                new_vals = sorted(set(it["out"].values()), key=lambda v: min(c for c, w in it["out"].items() if w == v))
+                base = alloc.perm(len(new_vals)) if it["uniform"] else alloc.block(len(new_vals))
+                for j, v in enumerate(new_vals):
+                    rows_of[v] = base + j
+                    if not it["uniform"]:
+                        release_at.setdefault(max(last.get(v, -1), b) + 1, []).append(base + j)
+                for c, v in it["out"].items():
+                    row[C_D + c] = rows_of[v]
             fpar[k, F_ATZERO] = float(ins.attr("at_zero", np.inf) if ins.op in (Op.RCP, Op.RSQ, Op.LOG, Op.NRM)
                                       else 0.0)
             k += 1
-        n_stage = max(n_stage, staged)
-        for reg, u in written_uniform:
-            if u:
-                uniform.add(reg)
-            else:
-                uniform.discard(reg)
     rows = np.zeros((max(len(fmts), 1), len(fmts[0].kernel_row()) if fmts else 1), dtype=np.float64)
     for i, f in enumerate(fmts):
         rows[i] = f.kernel_row()
-
-    out_slots = np.array([slots[r] for r in program.outputs], dtype=np.int64)
-    depth_slot = slots[Reg(File.DEPTHOUT, 0)] if program.depth_output else -1
-    zslots = np.array(sorted(slots[r] for r in zero if r not in hoisted), dtype=np.int64)
-    return dict(attr_regs=attr_regs, uni_regs=uni_regs, n_slots=n_slots, n_all=n_slots + N_SCRATCH + n_stage,
-                samplers=samplers, code=code[:k] if k else code[:0], fpar=fpar[:k] if k else fpar[:0], rows=rows,
-                out_slots=out_slots, depth_slot=depth_slot, zslots=zslots)
+    orow = np.array([[rows_of[v] for v in o] for o in outputs], dtype=np.int64).reshape(-1, 4)
+    drow = rows_of[depth_val] if depth_val is not None else -1
+    # rows for R[base:base + 4] coordinate blocks near the top
+    n_rows = alloc.top + 3
+    return dict(attr_regs=attr_regs, uni_regs=uni_regs, samplers=samplers, code=code[:k], fpar=fpar[:k],
+                rows=rows, crow=crow, arow=arow, orow=orow, drow=drow, n_rows=n_rows, texlds=texlds)
 
 
 def encode(program: Program, inputs: RunInputs):
     """The program and its inputs as arrays for the kernel (see the module docstring).
 
-    Returns a dict of numpy arrays; slots are laid out as [per-pixel attributes, uniforms,
-    writable registers].
+    Returns a dict of numpy arrays (the layout `retrogpu.exec._fast_kernel.interpret` takes).
     """
     # The program part is cached per (program, D3DTTFF_PROJECTED state): the entry holds the
     # program, so its id is not reused while cached; Programs are immutable.
@@ -351,11 +375,11 @@ def encode(program: Program, inputs: RunInputs):
         # one interpolant: a view, no copy (the kernel signature wants C order)
         attrs = np.ascontiguousarray(inputs.attribute(attr_regs[0]))[None]
     else:
-        attrs = np.empty((len(attr_regs), n, 4), dtype=np.float64)
+        attrs = np.zeros((max(len(attr_regs), 1), n, 4), dtype=np.float64)
         for k, r in enumerate(attr_regs):
             attrs[k] = inputs.attribute(r)
     consts = constant_table(program, inputs.constants)
-    uni = np.zeros((len(uni_regs), 4), dtype=np.float64)
+    uni = np.zeros((max(len(uni_regs), 1), 4), dtype=np.float64)
     for k, r in enumerate(uni_regs):
         if r.file is File.CONST:
             uni[k] = consts[r.index] if r.index < len(consts) else 0.0
@@ -393,12 +417,15 @@ def encode(program: Program, inputs: RunInputs):
                np.concatenate(metas) if metas else np.zeros(1, dtype=np.int64))
         _TEXDATA[tkey] = got
     tdata, tmeta = got[1], got[2]
-    srow = np.array(srows, dtype=np.float64) if srows else np.zeros((1, 11))
-    return dict(code=pe["code"], fpar=pe["fpar"], rows=pe["rows"],
-                attrs=attrs, uni=uni, n_slots=pe["n_slots"], n_all=pe["n_all"], n_attr=len(attr_regs),
-                n_uni=len(uni_regs), zslots=pe["zslots"],
-                tdata=tdata, tmeta=tmeta, toff=toff, moff=moff, srow=srow, tsize=tsize,
-                out_slots=pe["out_slots"], depth_slot=pe["depth_slot"])
+    srow = np.array(srows, dtype=np.float64) if srows else np.zeros((1, 12))
+    code = pe["code"]
+    skip = [k for k, smp, fmt in pe["texlds"] if _texels_kept(texture_for(inputs, smp), sampler_for(inputs, smp), fmt)]
+    if skip:
+        code = code.copy()
+        code[skip, C_NOQ] = 1
+    return dict(code=code, fpar=pe["fpar"], rows=pe["rows"], attrs=attrs, uni=uni, crow=pe["crow"],
+                arow=pe["arow"], orow=pe["orow"], drow=pe["drow"], n_rows=pe["n_rows"],
+                tdata=tdata, tmeta=tmeta, toff=toff, moff=moff, srow=srow, tsize=tsize)
 
 
 _SELECT = (Op.MOV, Op.MIN, Op.MAX, Op.CMP, Op.CND, Op.CNDGE, Op.ABS)
@@ -460,6 +487,30 @@ def _idempotent(ins, src_formats) -> bool:
     return True
 
 
+_KEPT: dict = {}
+
+
+def _texels_kept(tex, state, fmt) -> bool:
+    """True when every value a TEXLD can return is already in ``fmt``: point filtering (no
+    blend of texels or levels), no computed hemisphere blue, and every texel (every level) and
+    the border colour representable. Then its rounding is skipped (same bits)."""
+    single = tex.num_levels == 1 or state.mip in ("none", "point")
+    if state.filter != "point" or not single or (tex.format.hilo and tex.hilo_third == "hemisphere"):
+        return False
+    data, _ = tex.packed()
+    key = (id(data), fmt.name)
+    got = _KEPT.get(key)
+    if got is None or got[0] is not data:
+        if len(_KEPT) >= 32:
+            _KEPT.clear()
+        got = (data, _representable(fmt, data))
+        _KEPT[key] = got
+    if not got[1]:
+        return False
+    border = "border" in (state.address_u, state.address_v, getattr(state, "address_w", "wrap"))
+    return not border or _representable(fmt, state.border)
+
+
 def _is_fp32(fmt) -> bool:
     from ..formats import kernels
     return fmt is not None and bool(kernels.is_fp32_row(np.asarray(fmt.kernel_row(), dtype=np.float64)))
@@ -486,14 +537,13 @@ def run(program: Program, inputs: RunInputs, exact: bool = False) -> RunResult:
     check_texture_dims(program, inputs)
     e = encode(program, inputs)
     kern = _get_kernel()
-    nout = len(e["out_slots"])
+    nout = len(program.outputs)
     # the kernel writes every pixel of these
     out = np.empty((max(nout, 1), n, 4), dtype=np.float64)
     alive = np.empty(n, dtype=np.uint8)
     depth = np.empty(n if program.depth_output else 1, dtype=np.float64)
-    args = (e["code"], e["fpar"], e["rows"], e["attrs"], e["uni"], e["n_slots"], e["n_all"], e["n_attr"],
-            e["n_uni"], e["zslots"], e["tdata"], e["tmeta"], e["toff"], e["moff"], e["srow"], e["tsize"],
-            e["out_slots"], e["depth_slot"], bool(exact), TILE)
+    args = (e["code"], e["fpar"], e["rows"], e["attrs"], e["uni"], e["crow"], e["arow"], e["orow"], e["drow"],
+            e["n_rows"], e["tdata"], e["tmeta"], e["toff"], e["moff"], e["srow"], e["tsize"], bool(exact), TILE)
     threads = _threads()
     if threads > 1 and n <= SERIAL_TILES * TILE:
         import numba

@@ -79,3 +79,35 @@ def test_fast_equals_reference_on_the_talk_listings(path):
         _same(assign_formats(prog, prof, TEXTURES), make_inputs(n=32, seed=7, textures=TEXTURES, samplers=SAMPLERS))
         ran += 1
     assert ran > 0
+
+
+@given(data=st.data(), seed=st.integers(0, 2**16))
+def test_fast_equals_reference_across_tiles_and_threads(data, seed):
+    # 8-pixel tiles, 96 pixels: 12 tiles over several parallel chunks, so the per-thread
+    # prologue (constants, hoisted instructions), row reuse across tiles and the reload of the
+    # interpolants per tile all run, against the reference on the whole image.
+    name = data.draw(st.sampled_from(PROFILE_NAMES), label="profile")
+    prof = PROFILES[name]
+    text = data.draw(_program_strategy(prof), label="listing")
+    prog = assign_formats(rg.shader(text), prof, TEXTURES)
+    old = fast.TILE
+    fast.TILE = 8
+    try:
+        assert 96 > fast.SERIAL_TILES * fast.TILE      # the parallel path
+        _same(prog, make_inputs(n=96, seed=seed, textures=TEXTURES, samplers=SAMPLERS))
+    finally:
+        fast.TILE = old
+
+
+def test_a_new_program_costs_no_compile():
+    # the program is data: a listing never run before reuses the one compiled kernel
+    base = "ps_2_0\ndcl t0\ndcl_2d s0\ntexld r0, t0, s0\n"
+    prog = assign_formats(rg.shader(base + "mov oC0, r0\n"), PROFILES["refrast"], TEXTURES)
+    inputs = make_inputs(n=64, seed=1, textures=TEXTURES, samplers=SAMPLERS)
+    fast.run(prog, inputs)
+    kern = fast._get_kernel()
+    before = len(kern.signatures)
+    novel = base + "mad r1, r0, r0.wzyx, -r0\nrsq r2.x, r1.y\nmul_sat r3, r1, r2.x\nmov oC0, r3\n"
+    prog2 = assign_formats(rg.shader(novel), PROFILES["r300"], TEXTURES)
+    _same(prog2, inputs)
+    assert len(kern.signatures) == before == 1
