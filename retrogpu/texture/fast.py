@@ -17,8 +17,9 @@ pay numba's refcounting of the array arguments on every call (`bench/sampling.py
 level (one level, or mip "none"), no hemisphere, point or bilinear (with or without weight
 quantization), clamp/clamp or wrap/wrap get specialised loops (`bench/sampling.py`: 3-6x faster
 than the generic loop on a blur's row reads); everything else runs the generic loop `_run_generic`.
-Both give the same bits. In the specialised loops res[0..3, :m] is scratch before it is written,
-so ``res`` must be either ``PC`` itself or not overlap it.
+Both give the same bits. The specialised loops use res[0..3, :m] as scratch before the result;
+column t of ``res`` depends on column t of ``PC`` only, so ``PC`` and ``res`` may share rows of one
+(rows, tile) array (the executor's TEXLD in place) but not be shifted against each other by columns.
 """
 
 from __future__ import annotations
@@ -234,8 +235,8 @@ def _sel(p, q, w):
 @njit(cache=True)
 def _point_loop(data, off, w, h, PC, res, m, au, av):
     # Two passes so the first vectorises: the flat texel index of every pixel (an exact integer
-    # in float64) into res[3], then the gather. res[3] as scratch is safe: pass 1 reads only
-    # PC[0:2] and the executor's PC is either another (4, tile) block or res itself.
+    # in float64) into res[3], then the gather. Each pass reads column q before writing it, so
+    # res may share rows with PC (column-aligned).
     wf = float(w)
     hf = float(h)
     w1 = float(w - 1)

@@ -139,3 +139,20 @@ def test_cube_rect_and_hemisphere_fall_back():
     for tex in (cube, rect, hemi):
         data, meta = tex.packed()
         assert fast._plan(meta, fast._state(meta, smp.row())) == fast.PLAN_GENERIC
+
+
+@given(st.data(), st.sampled_from(["point", "linear"]), st.sampled_from(["clamp", "wrap", "mirror"]),
+       st.booleans(), st.integers(0, 8))
+def test_result_rows_overlapping_the_coordinate_rows(data, filt, addr, quantized, rb):
+    # The executor passes PC = R[cb:cb + 4] and res = R[rb:rb + 4] of one (rows, tile) array, and
+    # the blocks may share rows (TEXLD in place): column q of res depends on column q of PC only.
+    tex, smp, coords, lod = data.draw(case(filt, (addr, addr), quantized, False))
+    data_, meta = tex.packed()
+    want = sample(tex, smp, coords, lod)
+    m = coords.shape[0]
+    rows = np.full((12, m + 3), np.nan)
+    cb = 4
+    rows[cb:cb + 2, :m] = coords.T
+    fast.sample_tile(data_, meta, smp.row(), rows[cb:cb + 4], lod, rows[rb:rb + 4], m)
+    np.testing.assert_array_equal(rows[rb:rb + 4, :m].T.view(np.uint64), want.view(np.uint64))
+    assert np.isnan(rows[:, m:]).all()
