@@ -12,11 +12,15 @@ Passes:
   bilinear, 256x256 LUT).
 
 The hand-written kernels: FP32 blur in float32 arithmetic (the ``refrast`` target); FP24 and
-FP16 blurs that round every op through ``retrogpu.formats.kernels.quantize_scalar`` (the exact
-profiles' same math); slide 13 with ``retrogpu.texture.fast.sample_one`` and FP32/9-bit rounding.
-The emulator figure times ``retrogpu.exec.fast.run`` on prepared interpolants (raster and
-render-target conversion excluded). Last: the per-draw cost of `Device.draw_quad` for small quads
-(bounding box against full target, same run, bit-identical targets checked).
+FP16 blurs that round every op (coordinate add, texel, mul, mads) a row at a time with
+``retrogpu.formats.kernels.quantize_inplace`` (the exact profiles' same math, written plainly:
+not tuned, and slower than the emulator); slide 13 with ``retrogpu.texture.fast.sample_one`` and
+FP32/9-bit rounding. The emulator figure times ``retrogpu.exec.fast.run`` on prepared interpolants
+(raster and render-target conversion excluded) writing into a reused output buffer, as the hand
+kernels do; one line gives the figure with a fresh output array. Rounds are interleaved (every
+variant once per round, best of ``--reps`` rounds) so a noisy moment hits all alike. Last: the
+per-draw cost of `Device.draw_quad` for small quads (bounding box against full target, same run,
+bit-identical targets checked).
 
 Targets (ratios, same run): refrast >= 0.5x the hand FP32 kernel; each exact profile <= 4x the
 refrast time of the same program. Also checked: a program never seen before runs without a new
@@ -41,7 +45,7 @@ from numba import njit, prange  # noqa: E402
 
 import retrogpu as rg  # noqa: E402
 from retrogpu.exec import fast  # noqa: E402
-from retrogpu.formats.kernels import quantize_scalar  # noqa: E402
+from retrogpu.formats.kernels import quantize_inplace, quantize_scalar  # noqa: E402
 from retrogpu.texture.fast import sample_one  # noqa: E402
 
 WEIGHTS = np.array([1, 6, 15, 20, 15, 6, 1], dtype=np.float64) / 64.0
@@ -65,20 +69,35 @@ def blur_fp32(src, out, du, wts):
 
 @njit(parallel=True, cache=True)
 def blur_rounded(src, out, du, row):
-    """Every op of the listing rounded to ``row`` (float64 math): add, texel, mul, 6 mads."""
+    """The listing's math with every op rounded to ``row`` (float64 math): the coordinate add,
+    the texel, the mul and 6 mads, each a row of the image rounded with the library's tile
+    rounding `quantize_inplace` (what a careful hand kernel would call)."""
     h, w = src.shape[0], src.shape[1]
     for y in prange(h):
-        for x in range(w):
-            u0 = (x + 0.5) / w
+        u = np.empty(w)
+        t = np.empty(w)
+        acc = np.empty((4, w))
+        for k in range(7):
+            for x in range(w):
+                u[x] = (x + 0.5) / w + (k - 3) * du
+            quantize_inplace(u, row)
             for c in range(4):
-                acc = 0.0
-                for k in range(7):
-                    u = quantize_scalar(u0 + (k - 3) * du, row)
-                    i = int(np.floor(u * w))
-                    i = min(max(i, 0), w - 1)
-                    t = quantize_scalar(src[y, i, c], row)
-                    acc = quantize_scalar(t * WEIGHTS_K[k] + acc, row)
-                out[y, x, c] = acc
+                for x in range(w):
+                    i = min(max(int(np.floor(u[x] * w)), 0), w - 1)
+                    t[x] = src[y, i, c]
+                quantize_inplace(t, row)
+                a = acc[c]
+                wk = WEIGHTS_K[k]
+                if k == 0:
+                    for x in range(w):
+                        a[x] = t[x] * wk
+                else:
+                    for x in range(w):
+                        a[x] = t[x] * wk + a[x]
+                quantize_inplace(a, row)
+        for x in range(w):
+            for c in range(4):
+                out[y, x, c] = acc[c, x]
 
 
 WEIGHTS_K = WEIGHTS
@@ -130,7 +149,7 @@ def prepare(listing, profile, size, textures, samplers, texcoords, constants):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=int, default=1024)
-    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--reps", type=int, default=5)
     args = ap.parse_args(argv)
     size, reps = args.size, args.reps
     rng = np.random.default_rng(0)
@@ -160,6 +179,7 @@ def main(argv=None):
 
     out = np.empty((size, size, 4), dtype=np.float32)
     out64 = np.empty((size, size, 4), dtype=np.float64)
+    img64 = img.astype(np.float64)
     from retrogpu import formats
     fp24, fp16 = formats.FP24.kernel_row(), formats.FP16.kernel_row()
     data, meta = hilo.packed()
@@ -174,24 +194,33 @@ def main(argv=None):
     r32, r9 = formats.FP32.kernel_row(), formats.S9_NV.kernel_row()
     hand = {
         "fp32": lambda: blur_fp32(img, out, np.float32(du), WEIGHTS.astype(np.float32)),
-        "fp24": lambda: blur_rounded(img.astype(np.float64), out64, du, fp24),
-        "fp16": lambda: blur_rounded(img.astype(np.float64), out64, du, fp16),
+        "fp24": lambda: blur_rounded(img64, out64, du, fp24),
+        "fp16": lambda: blur_rounded(img64, out64, du, fp16),
         "s13": lambda: slide13_hand(dvec, data, meta, r0, ldata, lmeta, r2, tc1, tc2, r32, r9, s13_out),
     }
+    emu_out = np.empty((1, size * size, 4))
     for f in hand.values():       # compile / warm
         f()
+    for name, prof, dev, program, inputs, pos in prepared:
+        fast.run(program, inputs, out=emu_out)
     mp = size * size / 1e6
-    print(f"retrogpu executor benchmark, {size}x{size}, best of {reps}; Mpixel/s (higher is better)")
+    print(f"retrogpu executor benchmark, {size}x{size}, best of {reps} interleaved rounds; Mpixel/s (higher is "
+          "better); the emulator writes into a reused output buffer, as the hand kernels do")
     results = {}
     for threads in (1, 2):
         numba.set_num_threads(threads)
-        th = {k: best(f, reps) for k, f in hand.items()}
+        th = {k: np.inf for k in hand}
+        te_all = {}
+        for _ in range(reps):          # interleaved, so a noisy moment hits every variant alike
+            for k, f in hand.items():
+                th[k] = min(th[k], best(f, 1))
+            for j, (name, prof, dev, program, inputs, pos) in enumerate(prepared):
+                te_all[j] = min(te_all.get(j, np.inf), best(lambda: fast.run(program, inputs, out=emu_out), 1))
         print(f"\n{threads} thread(s): hand-written kernels: FP32 blur {mp / th['fp32']:.1f}, FP24 blur "
               f"{mp / th['fp24']:.1f}, FP16 blur {mp / th['fp16']:.1f}, slide 13 {mp / th['s13']:.1f}")
         print(f"  {'pass':<12} {'profile':<8} {'emulator':>9} {'hand':>8} {'emu/hand':>9}")
-        for name, prof, dev, program, inputs, pos in prepared:
-            fast.run(program, inputs)
-            te = best(lambda: fast.run(program, inputs), reps)
+        for j, (name, prof, dev, program, inputs, pos) in enumerate(prepared):
+            te = te_all[j]
             key = {"refrast": "fp32", "r300": "fp24", "nv30": "fp16", "nv20": "s13"}[prof]
             if name == "slide 13":
                 key = "s13"
@@ -205,6 +234,10 @@ def main(argv=None):
             print(f"  {name} {prof}: {results[(threads, name, prof)] / ref:.2f}x the refrast time (target <= 4x)")
         print(f"  refrast blur vs hand FP32: {th['fp32'] / results[(threads, 'blur ps_2_0', 'refrast')]:.3f}x "
               "(target >= 0.5x)")
+    t0 = time.perf_counter()
+    fresh = best(lambda: fast.run(prepared[0][3], prepared[0][4]), 3)
+    print(f"\n(refrast blur with a fresh output array each call, 2 threads: {mp / fresh:.1f} Mpixel/s; "
+          f"{time.perf_counter() - t0:.1f} s)")
 
     # a program never seen before: no new compile
     numba.set_num_threads(2)

@@ -243,6 +243,32 @@ def _per_channel_fp32(op, zm, R, d, a, b, e, m):
 
 
 @njit(cache=True)
+def _per_channel_fp32_u(op, zm, R, d, a, bv, e, m):
+    """`_per_channel_fp32` for ADD, SUB, MUL, MAD whose second source is uniform: the scalar
+    ``bv`` instead of a row (one load stream less)."""
+    if op == ADD:
+        for t in range(m):
+            R[d, t] = _c32(R[a, t] + bv)
+    elif op == SUB:
+        for t in range(m):
+            R[d, t] = _c32(R[a, t] - bv)
+    elif op == MUL:
+        if zm:
+            for t in range(m):
+                R[d, t] = _c32(_zprod(R[a, t], bv))
+        else:
+            for t in range(m):
+                R[d, t] = _c32(R[a, t] * bv)
+    else:  # MAD
+        if zm:
+            for t in range(m):
+                R[d, t] = _c32(_zprod(R[a, t], bv) + R[e, t])
+        else:
+            for t in range(m):
+                R[d, t] = _c32(R[a, t] * bv + R[e, t])
+
+
+@njit(cache=True)
 def _alu(code, fpar, i, R, m, live, q32):
     """Every op but TEXLD, into the destination rows (written channels only)."""
     op = code[i, C_OP]
@@ -253,6 +279,10 @@ def _alu(code, fpar, i, R, m, live, q32):
         if code[i, C_SRC + si * SRC_W + S_FETCH] != 0:
             _fetch(code, i, si, R, m, wm if op <= DIVZ else 15)
     if op <= DIVZ:
+        # a uniform second source (or first, of the commutative add, mul, mad) is a scalar
+        u1 = ns > 1 and code[i, C_SRC + SRC_W + S_UNI] != 0
+        u0 = code[i, C_SRC + S_UNI] != 0
+        swap = q32 and not u1 and u0 and ns > 1 and (op == ADD or op == MUL or op == MAD)
         for c in range(4):
             if not (wm >> c) & 1:
                 continue
@@ -263,7 +293,11 @@ def _alu(code, fpar, i, R, m, live, q32):
                 b = _operand(code, i, 1, c)
             if ns > 2:
                 e = _operand(code, i, 2, c)
-            if q32:
+            if swap:
+                a, b = b, a
+            if q32 and op != MOV and (u1 or swap):
+                _per_channel_fp32_u(op, zm, R, code[i, C_D + c], a, R[b, 0], e, m)
+            elif q32:
                 _per_channel_fp32(op, zm, R, code[i, C_D + c], a, b, e, m)
             else:
                 _per_channel(op, zm, R, code[i, C_D + c], a, b, e, m)
@@ -474,7 +508,11 @@ def _chunk(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, 
            exact, tile, t0, t1, out, alive, depth):
     """Tiles t0..t1-1 on one thread: constants and hoisted instructions once, then every tile."""
     n = alive.shape[0]
-    R = np.zeros((n_rows, tile))
+    # every row is written before it is read (SSA) but the zero row; rows past a TEXLD's
+    # coordinate channels may hold anything (the sampler does not read them)
+    R = np.empty((n_rows, tile))
+    for t in range(tile):
+        R[ZERO_ROW, t] = 0.0
     lod = np.zeros(tile)
     zlod = np.zeros(tile)
     live = np.ones(tile, dtype=np.uint8)
@@ -513,9 +551,8 @@ def _chunk(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, 
             for c in range(4):
                 r = arow[k, c]
                 if r >= 0:
-                    x = R[r]
                     for t in range(m):
-                        x[t] = attrs[k, p0 + t, c]
+                        R[r, t] = attrs[k, p0 + t, c]
         for t in range(m):
             live[t] = 1
         for i in range(ni):
@@ -528,10 +565,12 @@ def _chunk(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, 
             else:
                 _alu_dst(code, fpar, rows, i, R, m, live, exact)
         for o in range(orow.shape[0]):
-            for c in range(4):
-                x = R[orow[o, c]]
-                for t in range(m):
-                    out[o, p0 + t, c] = x[t]
+            r0, r1, r2, r3 = orow[o, 0], orow[o, 1], orow[o, 2], orow[o, 3]
+            for t in range(m):
+                out[o, p0 + t, 0] = R[r0, t]
+                out[o, p0 + t, 1] = R[r1, t]
+                out[o, p0 + t, 2] = R[r2, t]
+                out[o, p0 + t, 3] = R[r3, t]
         for t in range(m):
             alive[p0 + t] = live[t]
         if drow >= 0:

@@ -38,11 +38,11 @@ from .common import RunInputs, RunResult, check_texture_dims, constant_table, sa
 __all__ = ["run", "encode", "TILE"]
 
 #: Pixels per tile (a multiple of 4: whole quads).
-TILE = 512
+TILE = 1024
 #: Runs of at most this many tiles use one thread: waking numba's worker threads cost ~7 ms per
 #: call (measured on the 2-core machine, numba 0.68, a 224-pixel draw: 7.8 ms on 2 threads,
-#: 0.9 ms on 1), more than 8 tiles of work.
-SERIAL_TILES = 8
+#: 0.9 ms on 1), more than 4 tiles of work.
+SERIAL_TILES = 4
 
 OPS = list(Op)
 OPCODE = {op: i for i, op in enumerate(OPS)}
@@ -529,8 +529,13 @@ def _threads() -> int:
     return int(numba.get_num_threads())
 
 
-def run(program: Program, inputs: RunInputs, exact: bool = False) -> RunResult:
-    """Run an assigned program (same arguments and bits as `retrogpu.exec.reference.run`)."""
+def run(program: Program, inputs: RunInputs, exact: bool = False, out: np.ndarray | None = None) -> RunResult:
+    """Run an assigned program (same arguments and bits as `retrogpu.exec.reference.run`).
+
+    ``out``, optional: a C-contiguous float64 array of shape (outputs, n, 4) to write the
+    colour outputs into (a reused buffer saves the page faults of a fresh one on big passes);
+    the result's outputs are then views of it.
+    """
     n = inputs.n
     if n % 4:
         raise DeviceError("pixel count must be a multiple of 4 (quad order)")
@@ -538,8 +543,11 @@ def run(program: Program, inputs: RunInputs, exact: bool = False) -> RunResult:
     e = encode(program, inputs)
     kern = _get_kernel()
     nout = len(program.outputs)
-    # the kernel writes every pixel of these
-    out = np.empty((max(nout, 1), n, 4), dtype=np.float64)
+    shape = (max(nout, 1), n, 4)
+    if out is None:
+        out = np.empty(shape, dtype=np.float64)       # the kernel writes every pixel of it
+    elif out.shape != shape or out.dtype != np.float64 or not out.flags.c_contiguous or not out.flags.writeable:
+        raise DeviceError(f"out must be a writable C-contiguous float64 array of shape {shape}")
     alive = np.empty(n, dtype=np.uint8)
     depth = np.empty(n if program.depth_output else 1, dtype=np.float64)
     args = (e["code"], e["fpar"], e["rows"], e["attrs"], e["uni"], e["crow"], e["arow"], e["orow"], e["drow"],
