@@ -25,7 +25,7 @@ from ..formats.kernels import is_fp32_row, quantize_inplace, round_fp32
 from ..ir.ops import Op, SrcMod
 from ..texture.fast import _face_coords, sample_tile
 from .fast import (C_BIAS, C_CBLOCK, C_D, C_FMT, C_FUSE, C_HOIST, C_KILL, C_MASK, C_NOQ, C_NSRC, C_OP, C_PROJ,
-                   C_SAT, C_SCALAR, C_SHIFT, C_SMP, C_SRC, C_ZMUL, F_ATZERO, F_BIAS, F_SCALE, MODCODE, N_FIXED,
+                   C_SAT, C_SCALAR, C_SHIFT, C_SMP, C_SRC, C_ZMUL, F_ATZERO, F_BIAS, F_SCALE, MODCODE,
                    OPCODE, S_FETCH, S_UNI, SCRATCH, SRC_W, ZERO_ROW)
 from .. import _jitcache
 from ..formats import kernels as _kernels
@@ -82,15 +82,6 @@ def _trig(x, sine):
     if not math.isfinite(x):
         return np.nan
     return math.sin(x) if sine else math.cos(x)
-
-
-@njit(cache=True)
-def _operand(code, i, si, c):
-    """The row channel ``c`` of source ``si`` reads: its own, or the fetched copy in scratch."""
-    base = C_SRC + si * SRC_W
-    if code[i, base + S_FETCH] != 0:
-        return SCRATCH + 4 * si + c
-    return code[i, base + c]
 
 
 @njit(cache=True)
@@ -286,13 +277,13 @@ def _alu(code, fpar, i, R, m, live, q32):
         for c in range(4):
             if not (wm >> c) & 1:
                 continue
-            a = _operand(code, i, 0, c)
+            a = (SCRATCH + 4 * 0 + c if code[i, C_SRC + 0 * SRC_W + S_FETCH] != 0 else code[i, C_SRC + 0 * SRC_W + c])
             b = a
             e = a
             if ns > 1:
-                b = _operand(code, i, 1, c)
+                b = (SCRATCH + 4 * 1 + c if code[i, C_SRC + 1 * SRC_W + S_FETCH] != 0 else code[i, C_SRC + 1 * SRC_W + c])
             if ns > 2:
-                e = _operand(code, i, 2, c)
+                e = (SCRATCH + 4 * 2 + c if code[i, C_SRC + 2 * SRC_W + S_FETCH] != 0 else code[i, C_SRC + 2 * SRC_W + c])
             if swap:
                 a, b = b, a
             if q32 and op != MOV and (u1 or swap):
@@ -303,14 +294,14 @@ def _alu(code, fpar, i, R, m, live, q32):
                 _per_channel(op, zm, R, code[i, C_D + c], a, b, e, m)
         return
     # the other ops: up to four channels of each source per pixel
-    a0 = _operand(code, i, 0, 0)
-    a1 = _operand(code, i, 0, 1)
-    a2 = _operand(code, i, 0, 2)
-    a3 = _operand(code, i, 0, 3)
-    b0 = _operand(code, i, 1, 0)
-    b1 = _operand(code, i, 1, 1)
-    b2 = _operand(code, i, 1, 2)
-    b3 = _operand(code, i, 1, 3)
+    a0 = (SCRATCH + 4 * 0 + 0 if code[i, C_SRC + 0 * SRC_W + S_FETCH] != 0 else code[i, C_SRC + 0 * SRC_W + 0])
+    a1 = (SCRATCH + 4 * 0 + 1 if code[i, C_SRC + 0 * SRC_W + S_FETCH] != 0 else code[i, C_SRC + 0 * SRC_W + 1])
+    a2 = (SCRATCH + 4 * 0 + 2 if code[i, C_SRC + 0 * SRC_W + S_FETCH] != 0 else code[i, C_SRC + 0 * SRC_W + 2])
+    a3 = (SCRATCH + 4 * 0 + 3 if code[i, C_SRC + 0 * SRC_W + S_FETCH] != 0 else code[i, C_SRC + 0 * SRC_W + 3])
+    b0 = (SCRATCH + 4 * 1 + 0 if code[i, C_SRC + 1 * SRC_W + S_FETCH] != 0 else code[i, C_SRC + 1 * SRC_W + 0])
+    b1 = (SCRATCH + 4 * 1 + 1 if code[i, C_SRC + 1 * SRC_W + S_FETCH] != 0 else code[i, C_SRC + 1 * SRC_W + 1])
+    b2 = (SCRATCH + 4 * 1 + 2 if code[i, C_SRC + 1 * SRC_W + S_FETCH] != 0 else code[i, C_SRC + 1 * SRC_W + 2])
+    b3 = (SCRATCH + 4 * 1 + 3 if code[i, C_SRC + 1 * SRC_W + S_FETCH] != 0 else code[i, C_SRC + 1 * SRC_W + 3])
     if op == TEXKILL:
         km = code[i, C_KILL]
         for t in range(m):
@@ -329,7 +320,7 @@ def _alu(code, fpar, i, R, m, live, q32):
             c += 1
         d0 = code[i, C_D + c]
     if op == DP2ADD or op == DP3 or op == DP4:
-        e0 = _operand(code, i, 2, 0)
+        e0 = (SCRATCH + 4 * 2 + 0 if code[i, C_SRC + 2 * SRC_W + S_FETCH] != 0 else code[i, C_SRC + 2 * SRC_W + 0])
         for t in range(m):
             d = _prod(R[a0, t], R[b0, t], zm) + _prod(R[a1, t], R[b1, t], zm)
             if op == DP2ADD:
@@ -496,14 +487,6 @@ def _dst(code, fpar, rows, i, R, m, exact):
 
 
 @njit(cache=True)
-def _alu_dst(code, fpar, rows, i, R, m, live, exact):
-    fused = not exact and code[i, C_FUSE] != 0
-    _alu(code, fpar, i, R, m, live, fused)
-    if code[i, C_OP] != TEXKILL and not fused:
-        _dst(code, fpar, rows, i, R, m, exact)
-
-
-@njit(cache=True)
 def _chunk(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, tmeta, toff, moff, srow, tsize,
            exact, tile, t0, t1, out, alive, depth):
     """Tiles t0..t1-1 on one thread: constants and hoisted instructions once, then every tile."""
@@ -527,7 +510,10 @@ def _chunk(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, 
                     x[t] = v
     for i in range(ni):
         if code[i, C_HOIST] != 0:
-            _alu_dst(code, fpar, rows, i, R, tile, live, exact)
+            fused = not exact and code[i, C_FUSE] != 0
+            _alu(code, fpar, i, R, tile, live, fused)
+            if not fused:
+                _dst(code, fpar, rows, i, R, tile, exact)
     for i in range(ni):
         # 0 * inf = 0 (zmul) cannot apply to a product with a uniform finite non-zero factor:
         # that product is NaN only for a NaN operand, which zmul leaves alone
@@ -559,11 +545,15 @@ def _chunk(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, 
             if code[i, C_HOIST] != 0:
                 continue
             # only TEXLD takes the texture arrays (each array argument costs refcounting per call)
-            if code[i, C_OP] == TEXLD:
+            op = code[i, C_OP]
+            if op == TEXLD:
                 _texld(code, i, R, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod)
                 _dst(code, fpar, rows, i, R, m, exact)
             else:
-                _alu_dst(code, fpar, rows, i, R, m, live, exact)
+                fused = not exact and code[i, C_FUSE] != 0
+                _alu(code, fpar, i, R, m, live, fused)
+                if op != TEXKILL and not fused:
+                    _dst(code, fpar, rows, i, R, m, exact)
         for o in range(orow.shape[0]):
             r0, r1, r2, r3 = orow[o, 0], orow[o, 1], orow[o, 2], orow[o, 3]
             for t in range(m):

@@ -116,6 +116,44 @@ def _needed(ins, projected) -> list:
     return [{0}] * len(ins.srcs)        # rcp rsq log exp pow sincos: the .x of each source
 
 
+def _schedule(info) -> list:
+    """The order the kernel runs the live instructions in: hoisted ones first (program order),
+    then each result's inputs just before it, latest-written input first, so a value is used
+    soon after it is made (a TEXLD's four rows are read while they are in cache). Any
+    topological order of the values gives the same bits: every instruction reads values, never
+    registers (SSA), and only TEXKILL has an effect besides its rows (the kill mask, read at
+    the end)."""
+    producer = {}
+    for j, it in enumerate(info):
+        if it["live"]:
+            for v in it["out"].values():
+                producer[v] = j
+    deps = {}
+    used = set()
+    for j, it in enumerate(info):
+        if it["live"]:
+            deps[j] = sorted({producer[v] for sv in it["srcvals"] for v in sv.values() if v in producer},
+                             reverse=True)
+            used.update(deps[j])
+    order = [j for j, it in enumerate(info) if it["live"] and it["uniform"]]
+    done = set(order)
+    for root in (j for j in deps if j not in used):
+        stack = [(root, 0)]
+        while stack:
+            j, n = stack.pop()
+            if n == 0 and j in done:
+                continue
+            if n < len(deps[j]):
+                stack.append((j, n + 1))
+                d = deps[j][n]
+                if d not in done:
+                    stack.append((d, 0))
+            elif j not in done:
+                done.add(j)
+                order.append(j)
+    return order
+
+
 class _Rows:
     """Row allocation: the fixed rows, permanent rows, and reusable ones (first fit)."""
 
@@ -235,18 +273,18 @@ def _encode_program(program: Program, projected: dict):
         if it["live"]:
             for sv in it["srcvals"]:
                 live_vals.update(sv.values())
-    never = len(bundles) + 1
+    order = _schedule(info)
+    never = len(order) + 1
     last = {}
     for o in outputs:
         for v in o:
             last[v] = never
     if depth_val is not None:
         last[depth_val] = never
-    for it in info:
-        if it["live"]:
-            for sv in it["srcvals"]:
-                for v in sv.values():
-                    last[v] = max(last.get(v, -1), it["bundle"])
+    for step, j in enumerate(order):
+        for sv in info[j]["srcvals"]:
+            for v in sv.values():
+                last[v] = max(last.get(v, -1), step)
 
     # -- pass 2: rows ---------------------------------------------------------------------------
     rows_of = {0: ZERO_ROW}
@@ -270,12 +308,10 @@ def _encode_program(program: Program, projected: dict):
     code = np.zeros((max(len(info), 1), N_COLS), dtype=np.int64)
     fpar = np.zeros((max(len(info), 1), 3), dtype=np.float64)
     k = 0
-    for b in range(len(bundles)):
+    for b, j in enumerate(order):
         for r in release_at.pop(b, ()):
             alloc.release(r)
-        for it in info:
-            if it["bundle"] != b or not it["live"]:
-                continue
+        for it in (info[j],):
             ins = it["ins"]
             row = code[k]
             row[C_OP] = OPCODE[ins.op]

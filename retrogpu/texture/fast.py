@@ -234,26 +234,27 @@ def _sel(p, q, w):
 
 @njit(cache=True)
 def _point_loop(data, off, w, h, PC, res, m, au, av):
-    # Two passes so the first vectorises: the flat texel index of every pixel (an exact integer
-    # in float64) into res[3], then the gather. Each pass reads column q before writing it, so
-    # res may share rows with PC (column-aligned).
+    # Pass 1 (vectorises): the first data index of every pixel's texel (an exact integer: the
+    # float64 index arithmetic is exact below 2^53). Then one gather pass per channel (simple
+    # loops: ~1.5 ns against ~2.3 ns per sample for one loop storing four rows, measured on the
+    # 2-core machine). Pass 1 reads all of PC before any res row is written, so res may share
+    # rows with PC.
     wf = float(w)
     hf = float(h)
     w1 = float(w - 1)
     h1 = float(h - 1)
     of = float(off)
+    idx = np.empty(m, dtype=np.uint64)
     for q in range(m):
         u = _san(PC[0, q] * wf)
         v = _san(PC[1, q] * hf)
         ii = _fidx(np.floor(u), wf, w1, au)
         jj = _fidx(np.floor(v), hf, h1, av)
-        res[3, q] = of + jj * wf + ii
-    for q in range(m):
-        p = np.uint64(res[3, q]) * np.uint64(4)
-        res[0, q] = data[p]
-        res[1, q] = data[p + np.uint64(1)]
-        res[2, q] = data[p + np.uint64(2)]
-        res[3, q] = data[p + np.uint64(3)]
+        idx[q] = np.uint64(of + jj * wf + ii) * np.uint64(4)
+    for c in range(4):
+        k = np.uint64(c)
+        for q in range(m):
+            res[c, q] = data[idx[q] + k]
 
 
 @njit(cache=True)
