@@ -23,7 +23,7 @@ from numba import njit, prange
 
 from ..formats.kernels import is_fp32_row, quantize_inplace, round_fp32
 from ..ir.ops import Op, SrcMod
-from ..texture.fast import _face_coords, sample_tile
+from ..texture.fast import _face_coords, sample_tile_into
 from .fast import (C_BIAS, C_CBLOCK, C_D, C_FMT, C_FUSE, C_HOIST, C_KILL, C_MASK, C_NOQ, C_NSRC, C_OP, C_PROJ,
                    C_SAT, C_SCALAR, C_SHIFT, C_SMP, C_SRC, C_ZMUL, F_ATZERO, F_BIAS, F_SCALE, MODCODE,
                    OPCODE, S_FETCH, S_UNI, SCRATCH, SRC_W, ZERO_ROW)
@@ -421,7 +421,7 @@ def _quad_lod(PC, lod, m, w, h, cube):
 
 
 @njit(cache=True)
-def _texld(code, i, R, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod):
+def _texld(code, i, R, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod, idx):
     s = code[i, C_SMP]
     k = code[i, C_PROJ]
     cb = code[i, C_CBLOCK]
@@ -450,7 +450,7 @@ def _texld(code, i, R, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod):
             lod[t] = lod[t] + w[t]
     lv = lod if (mipped or code[i, C_BIAS] != 0) else zlod
     rb = code[i, C_D]
-    sample_tile(data, meta, srow[s], PC, lv, R[rb:rb + 4], m)
+    sample_tile_into(data, meta, srow[s], PC, lv, R[rb:rb + 4], m, idx)
 
 
 @njit(cache=True)
@@ -498,6 +498,7 @@ def _chunk(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, 
         R[ZERO_ROW, t] = 0.0
     lod = np.zeros(tile)
     zlod = np.zeros(tile)
+    idx = np.empty(tile, dtype=np.uint64)
     live = np.ones(tile, dtype=np.uint8)
     ni = code.shape[0]
     for k in range(crow.shape[0]):
@@ -547,7 +548,7 @@ def _chunk(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, 
             # only TEXLD takes the texture arrays (each array argument costs refcounting per call)
             op = code[i, C_OP]
             if op == TEXLD:
-                _texld(code, i, R, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod)
+                _texld(code, i, R, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod, idx)
                 _dst(code, fpar, rows, i, R, m, exact)
             else:
                 fused = not exact and code[i, C_FUSE] != 0

@@ -35,7 +35,7 @@ from ..formats import texel as _texel
 from . import sampler as _sampler
 
 
-__all__ = ["sample_packed", "sample_one", "sample4", "sample_tile", "project_inplace"]
+__all__ = ["sample_packed", "sample_one", "sample4", "sample_tile", "sample_tile_into", "project_inplace"]
 
 _LIM = COORD_LIMIT
 _FILTER, _MIP, _AU, _AV = ROW.FILTER, ROW.MIP, ROW.AU, ROW.AV
@@ -233,7 +233,7 @@ def _sel(p, q, w):
 
 
 @njit(cache=True)
-def _point_loop(data, off, w, h, PC, res, m, au, av):
+def _point_loop(data, off, w, h, PC, res, m, au, av, idx):
     # Pass 1 (vectorises): the first data index of every pixel's texel (an exact integer: the
     # float64 index arithmetic is exact below 2^53). Then one gather pass per channel (simple
     # loops: ~1.5 ns against ~2.3 ns per sample for one loop storing four rows, measured on the
@@ -244,7 +244,6 @@ def _point_loop(data, off, w, h, PC, res, m, au, av):
     w1 = float(w - 1)
     h1 = float(h - 1)
     of = float(off)
-    idx = np.empty(m, dtype=np.uint64)
     for q in range(m):
         u = _san(PC[0, q] * wf)
         v = _san(PC[1, q] * hf)
@@ -346,17 +345,18 @@ def _plan(meta, st):
 
 
 @njit(cache=True)
-def _run(data, meta, st, PC, lod, res, m, nc):
-    # Dispatch once per call: a specialised loop where one exists, else `_run_generic`.
+def _run(data, meta, st, PC, lod, res, m, nc, idx):
+    # Dispatch once per call: a specialised loop where one exists, else `_run_generic`. idx:
+    # (>= m,) uint64 scratch for the point loops.
     k = _plan(meta, st)
     off, w, h = meta[4], meta[5], meta[6]
     wb, half = st[3], st[4]
     # Perf: numba compiles the loops once per literal (address modes, quantization on/off), so
     # the modes are constants inside them.
     if k == PLAN_POINT_CC:
-        _point_loop(data, off, w, h, PC, res, m, _CLAMP, _CLAMP)
+        _point_loop(data, off, w, h, PC, res, m, _CLAMP, _CLAMP, idx)
     elif k == PLAN_POINT_WW:
-        _point_loop(data, off, w, h, PC, res, m, _WRAP, _WRAP)
+        _point_loop(data, off, w, h, PC, res, m, _WRAP, _WRAP, idx)
     elif k == PLAN_LINEAR_CC:
         _linear_loop(data, off, w, h, PC, res, m, _CLAMP, _CLAMP, False, wb, half)
     elif k == PLAN_LINEAR_WW:
@@ -474,15 +474,22 @@ def sample_tile(data, meta, row, PC, lod, res, m):
     """Sample pixels 0..m-1: coords PC[0..2, t] and lod[t] -> res[0..3, t] (float64).
 
     The executor's per-TEXLD loop in one call (``PC`` is (>=3, M), ``res`` is (>=4, M)): the
-    texture and sampler are decoded once and nothing is allocated. Same values as `sample_one`.
+    texture and sampler are decoded once. Same values as `sample_one`.
     """
-    _run(data, meta, _state(meta, row), PC, lod, res, m, 3)
+    _run(data, meta, _state(meta, row), PC, lod, res, m, 3, np.empty(m, dtype=np.uint64))
+
+
+@njit(cache=True)
+def sample_tile_into(data, meta, row, PC, lod, res, m, idx):
+    """`sample_tile` with the caller's (>= m,) uint64 scratch ``idx``: no allocation per call."""
+    _run(data, meta, _state(meta, row), PC, lod, res, m, 3, idx)
 
 
 @njit(cache=True)
 def sample_packed(data, meta, sampler_row, coords, lod, out):
     """Sample N pixels: coords (N, 2|3) float64, lod (N,) float64, out (N, 4) float64."""
-    _run(data, meta, _state(meta, sampler_row), coords.T, lod, out.T, coords.shape[0], coords.shape[1])
+    _run(data, meta, _state(meta, sampler_row), coords.T, lod, out.T, coords.shape[0], coords.shape[1],
+         np.empty(coords.shape[0], dtype=np.uint64))
 
 
 @njit(cache=True)
