@@ -8,9 +8,9 @@ Cases: a 256x256 A8R8G8B8 and a 256x256 G16R16 2D texture and a 64x64 A8R8G8B8 c
 bilinear; clamp and wrap; no mips. Variants:
 
 - ``packed``: ``sample_packed(data, meta, row, coords, lod, out)``;
-- ``one``: ``sample_one`` called per pixel from an njit loop exactly as ``retrogpu/exec/
-  _fast_kernel.py`` ``_texld`` does (per-sampler slices of the concatenated texture arrays,
-  a row of the 2-D sampler table, a reused ``o4`` scratch, results copied into ``res[c, t]``);
+- ``one``: ``sample_one`` called per pixel from an njit loop, as the executor's TEXLD did before
+  ``sample_tile`` (per-sampler slices of the concatenated texture arrays, a row of the 2-D
+  sampler table, a reused ``o4`` scratch, results copied into ``res[c, t]``);
 - ``one4``: ``sample4`` (returns a 4-tuple) in the same loop, if present;
 - ``tile``: ``sample_tile`` (the whole per-TEXLD loop in one call, state decoded once), if present;
 - ``generic``: the generic per-pixel loop ``_run_generic`` that ``sample_tile`` used for every
@@ -62,7 +62,7 @@ if HASGEN:
 
 @njit(cache=True)
 def run_one(tdata, tmeta, toff, moff, srow, s, PC, lod, res, o4):
-    # the executor's call pattern (retrogpu/exec/_fast_kernel.py, _texld)
+    # the per-pixel call pattern the executor used before sample_tile
     data = tdata[toff[s]:toff[s + 1]]
     meta = tmeta[moff[s]:moff[s + 1]]
     row = srow[s]
@@ -78,7 +78,7 @@ if HAS4:
 
     @njit(cache=True)
     def run_one4(tdata, tmeta, toff, moff, srow, s, PC, lod, res, o4):
-        # the executor's partial-write-mask path
+        # the per-pixel pattern with a 4-tuple result
         data = tdata[toff[s]:toff[s + 1]]
         meta = tmeta[moff[s]:moff[s + 1]]
         row = srow[s]
