@@ -23,8 +23,8 @@ from numba import njit, prange
 
 from ..formats.kernels import is_fp32_row, quantize_inplace, round_fp32
 from ..ir.ops import Op, SrcMod
-from ..texture.fast import _face_coords, sample_tile_into
-from .fast import (C_BIAS, C_CBLOCK, C_D, C_FMT, C_FUSE, C_HOIST, C_KILL, C_MASK, C_NOQ, C_NSRC, C_OP, C_PROJ,
+from ..texture.fast import _face_coords, sample_offset_into, sample_tile_into
+from .fast import (C_BIAS, C_CBLOCK, C_OFS, C_D, C_FMT, C_FUSE, C_HOIST, C_KILL, C_MASK, C_NOQ, C_NSRC, C_OP, C_PROJ,
                    C_SAT, C_SCALAR, C_SHIFT, C_SMP, C_SRC, C_ZMUL, F_ATZERO, F_BIAS, F_SCALE, MODCODE,
                    OPCODE, S_FETCH, S_UNI, SCRATCH, SRC_W, ZERO_ROW)
 from .. import _jitcache
@@ -421,11 +421,28 @@ def _quad_lod(PC, lod, m, w, h, cube):
 
 
 @njit(cache=True)
-def _texld(code, i, R, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod, idx):
+def _texld(code, i, R, m, exact, tdata, tmeta, toff, moff, srow, tsize, lod, zlod, idx):
     s = code[i, C_SMP]
     k = code[i, C_PROJ]
     cb = code[i, C_CBLOCK]
-    if cb < 0:
+    rb = code[i, C_D]
+    if code[i, C_OFS] != 0:
+        # s, t = fp32(slot 0 + slot 1): an absorbed FP32 add of uniform offsets
+        data = tdata[toff[s]:toff[s + 1]]
+        meta = tmeta[moff[s]:moff[s + 1]]
+        ru = code[i, C_SRC]
+        rv = code[i, C_SRC + 1]
+        ou = R[code[i, C_SRC + SRC_W], 0]
+        ov = R[code[i, C_SRC + SRC_W + 1], 0]
+        if not exact and sample_offset_into(data, meta, srow[s], R, ru, rv, ou, ov, R[rb:rb + 4], m, idx):
+            return
+        for t in range(m):
+            x = R[ru, t] + ou
+            y = R[rv, t] + ov
+            R[SCRATCH, t] = x if exact else _c32(x)
+            R[SCRATCH + 1, t] = y if exact else _c32(y)
+        cb = SCRATCH
+    elif cb < 0:
         # modified, scattered or projected coordinates: assembled in scratch rows 0..3
         _fetch(code, i, 0, R, m, 15)
         cb = SCRATCH
@@ -449,7 +466,6 @@ def _texld(code, i, R, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod, idx)
         for t in range(m):
             lod[t] = lod[t] + w[t]
     lv = lod if (mipped or code[i, C_BIAS] != 0) else zlod
-    rb = code[i, C_D]
     sample_tile_into(data, meta, srow[s], PC, lv, R[rb:rb + 4], m, idx)
 
 
@@ -548,7 +564,7 @@ def _chunk(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, 
             # only TEXLD takes the texture arrays (each array argument costs refcounting per call)
             op = code[i, C_OP]
             if op == TEXLD:
-                _texld(code, i, R, m, tdata, tmeta, toff, moff, srow, tsize, lod, zlod, idx)
+                _texld(code, i, R, m, exact, tdata, tmeta, toff, moff, srow, tsize, lod, zlod, idx)
                 _dst(code, fpar, rows, i, R, m, exact)
             else:
                 fused = not exact and code[i, C_FUSE] != 0

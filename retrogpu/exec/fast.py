@@ -65,7 +65,7 @@ N_FIXED = SCRATCH + 12
 
 # code[] columns
 C_OP, C_MASK, C_SHIFT, C_SAT, C_FMT, C_NSRC, C_SMP, C_PROJ, C_BIAS, C_ZMUL, C_KILL, C_NOQ, C_FUSE, C_HOIST, \
-    C_SCALAR, C_CBLOCK, C_D = range(17)
+    C_SCALAR, C_CBLOCK, C_OFS, C_D = range(18)
 C_SRC = C_D + 4           # per source: 4 rows (channels after the swizzle), nmods, 4 mods, fetch, uniform
 SRC_W = 11
 S_FETCH, S_UNI = 9, 10
@@ -114,6 +114,44 @@ def _needed(ins, projected) -> list:
     if op is Op.NRM:
         return [{0, 1, 2} | mask]
     return [{0}] * len(ins.srcs)        # rcp rsq log exp pow sincos: the .x of each source
+
+
+def _fuse_offsets(info, values, projected):
+    """A 2D TEXLD whose s, t are the results of one FP32 ``add`` of a uniform offset (the blur and
+    bloom pattern ``add r0.xy, t0, c0; texld r0, r0, s0``), the add's results read by nothing
+    else: the TEXLD reads the add's sources instead (slot 0: the coordinates, slot 1: the
+    offsets) and does the add and its rounding itself (``C_OFS``); the add is then dead."""
+    readers: dict = {}
+    for j, it in enumerate(info):
+        if not it["rename"]:
+            for sv in it["srcvals"]:
+                for v in sv.values():
+                    readers.setdefault(v, set()).add(j)
+    for j, it in enumerate(info):
+        ins = it["ins"]
+        if (ins.op is not Op.TEXLD or ins.attr("dim", "auto") != "2d" or ins.srcs[0].mods
+                or ins.attr("bias", False) or _projection(ins, projected)):
+            continue
+        sv = it["srcvals"][0]
+        if set(sv) != {0, 1} or values[sv[0]][0] != "result" or values[sv[1]][0] != "result" \
+                or values[sv[0]][3] is not values[sv[1]][3]:
+            continue
+        add = values[sv[0]][3]
+        a_ins = add["ins"]
+        d = a_ins.dst
+        if a_ins.op is not Op.ADD or add["rename"] or any(x.mods for x in a_ins.srcs) or d.bias or d.shift \
+                or d.sat or not _is_fp32(d.fmt):
+            continue
+        uni = [all(values[v][2] for v in add["srcvals"][k].values()) for k in (0, 1)]
+        if uni[0] == uni[1]:
+            continue
+        nu, un = (0, 1) if uni[1] else (1, 0)          # fp32(a + b) == fp32(b + a)
+        if any(readers.get(v, set()) - {j} for v in add["out"].values()):
+            continue
+        ch = [next(c for c, v in add["out"].items() if v == sv[k]) for k in (0, 1)]
+        it["srcvals"] = [{k: add["srcvals"][nu][ch[k]] for k in (0, 1)},
+                         {k: add["srcvals"][un][ch[k]] for k in (0, 1)}]
+        it["offset"] = True
 
 
 def _schedule(info) -> list:
@@ -252,6 +290,7 @@ def _encode_program(program: Program, projected: dict):
             for c in mask:
                 cur[(ins.dst.reg, c)] = out[c]
 
+    _fuse_offsets(info, values, projected)
     outputs = [[cur.get((r, c), 0) for c in range(4)] for r in program.outputs]
     depth_val = cur.get((Reg(File.DEPTHOUT, 0), 0), 0) if program.depth_output else None
 
@@ -350,6 +389,11 @@ def _encode_program(program: Program, projected: dict):
                     row[C_SRC + c] == base_row + c for c in needs[0])
                 row[C_CBLOCK] = base_row if direct else -1
                 row[C_SRC + S_FETCH] = int(not direct)
+                if it.get("offset"):
+                    # coordinates fp32(slot 0 + slot 1), the absorbed ADD (see _fuse_offsets)
+                    row[C_OFS] = 1
+                    row[C_CBLOCK] = -1
+                    row[C_SRC + S_FETCH] = 0
             row[C_ZMUL] = int(bool(ins.attr("zmul", False)))
             if ins.op is Op.TEXKILL:
                 row[C_KILL] = sum(1 << _IDX[c] for c in ins.attr("comps", "xyz"))

@@ -35,7 +35,8 @@ from ..formats import texel as _texel
 from . import sampler as _sampler
 
 
-__all__ = ["sample_packed", "sample_one", "sample4", "sample_tile", "sample_tile_into", "project_inplace"]
+__all__ = ["sample_packed", "sample_one", "sample4", "sample_tile", "sample_tile_into", "sample_offset_into",
+           "project_inplace"]
 
 _LIM = COORD_LIMIT
 _FILTER, _MIP, _AU, _AV = ROW.FILTER, ROW.MIP, ROW.AU, ROW.AV
@@ -477,6 +478,49 @@ def sample_tile(data, meta, row, PC, lod, res, m):
     texture and sampler are decoded once. Same values as `sample_one`.
     """
     _run(data, meta, _state(meta, row), PC, lod, res, m, 3, np.empty(m, dtype=np.uint64))
+
+
+@njit(cache=True)
+def _point_offset_loop(data, off, w, h, R, ru, rv, ou, ov, res, m, au, av, idx):
+    # `_point_loop` on the coordinates (fp32(R[ru] + ou), fp32(R[rv] + ov)): the FP32 add an
+    # executor would have written to rows first, done in the index pass. fp32 of an add is the
+    # float32 conversion exactly (an x86 add returns a quiet NaN, kept as round_fp32 keeps it).
+    wf = float(w)
+    hf = float(h)
+    w1 = float(w - 1)
+    h1 = float(h - 1)
+    of = float(off)
+    for q in range(m):
+        s = np.float64(np.float32(R[ru, q] + ou))
+        t = np.float64(np.float32(R[rv, q] + ov))
+        u = _san(s * wf)
+        v = _san(t * hf)
+        ii = _fidx(np.floor(u), wf, w1, au)
+        jj = _fidx(np.floor(v), hf, h1, av)
+        idx[q] = np.uint64(of + jj * wf + ii) * np.uint64(4)
+    for c in range(4):
+        k = np.uint64(c)
+        for q in range(m):
+            res[c, q] = data[idx[q] + k]
+
+
+@njit(cache=True)
+def sample_offset_into(data, meta, row, R, ru, rv, ou, ov, res, m, idx):
+    """Point-sample pixels 0..m-1 at (fp32(R[ru, q] + ou), fp32(R[rv, q] + ov)) into res[0..3]
+    (``res`` rows must not be rows ``ru``, ``rv``; ``idx`` (>= m,) uint64 scratch): an FP32
+    coordinate add and a 2D TEXLD in one pass, the same bits as the two. Returns False, touching
+    nothing, unless the texture and sampler take the 2D one-level point clamp/clamp or wrap/wrap
+    loop (`_plan`)."""
+    st = _state(meta, row)
+    k = _plan(meta, st)
+    if k != PLAN_POINT_CC and k != PLAN_POINT_WW:
+        return False
+    off, w, h = meta[4], meta[5], meta[6]
+    if k == PLAN_POINT_CC:
+        _point_offset_loop(data, off, w, h, R, ru, rv, ou, ov, res, m, _CLAMP, _CLAMP, idx)
+    else:
+        _point_offset_loop(data, off, w, h, R, ru, rv, ou, ov, res, m, _WRAP, _WRAP, idx)
+    return True
 
 
 @njit(cache=True)
