@@ -25,7 +25,7 @@ from ..formats.kernels import is_fp32_row, quantize_inplace, round_fp32
 from ..ir.ops import Op, SrcMod
 from ..texture.fast import _face_coords, sample_offset_into, sample_tile_into
 from .fast import (C_BIAS, C_CBLOCK, C_OFS, C_D, C_FMT, C_FUSE, C_HOIST, C_KILL, C_MASK, C_NOQ, C_NSRC, C_OP, C_PROJ,
-                   C_SAT, C_SCALAR, C_SHIFT, C_SMP, C_SRC, C_ZMUL, F_ATZERO, F_BIAS, F_SCALE, MODCODE,
+                   C_SAT, C_SCALAR, C_SHIFT, C_SMP, C_SRC, C_ZMUL, F_ATZERO, F_BASE, F_BIAS, F_SCALE, MODCODE,
                    OPCODE, S_FETCH, S_UNI, SCRATCH, SRC_W, ZERO_ROW)
 from .. import _jitcache
 from ..formats import kernels as _kernels
@@ -332,6 +332,7 @@ def _alu(code, fpar, i, R, m, live, q32):
             R[d0, t] = d
     elif op == RCP or op == RSQ or op == LOG or op == EXP or op == POW:
         z = fpar[i, F_ATZERO]
+        base = fpar[i, F_BASE]
         for t in range(m):
             x = R[a0, t]
             if op == RCP:
@@ -341,7 +342,7 @@ def _alu(code, fpar, i, R, m, live, q32):
             elif op == LOG:
                 d = z if x == 0.0 else _log2(abs(x))
             elif op == EXP:
-                d = 2.0 ** x
+                d = base ** x
             else:
                 d = abs(x) ** R[b0, t]
             R[d0, t] = d

@@ -71,7 +71,10 @@ SRC_W = 11
 S_FETCH, S_UNI = 9, 10
 N_COLS = C_SRC + 3 * SRC_W
 # fparam[] columns
-F_BIAS, F_ATZERO, F_SCALE = range(3)
+F_BIAS, F_ATZERO, F_SCALE, F_BASE = range(4)
+#: EXP's base, passed as data: with a constant 2.0 LLVM rewrites pow(2, x) as exp2(x), which
+#: differs from the reference's C pow in the last bit (found by the long differential run).
+EXP_BASE = 2.0
 
 _PROJECT = {"none": 0, "state": -1, "w": 4, "z": 3}
 
@@ -345,7 +348,7 @@ def _encode_program(program: Program, projected: dict):
     samplers = sorted({it["ins"].attr("sampler", 0) for it in info if it["live"] and it["ins"].op is Op.TEXLD})
     smp_index = {s: k for k, s in enumerate(samplers)}
     code = np.zeros((max(len(info), 1), N_COLS), dtype=np.int64)
-    fpar = np.zeros((max(len(info), 1), 3), dtype=np.float64)
+    fpar = np.zeros((max(len(info), 1), 4), dtype=np.float64)
     k = 0
     for b, j in enumerate(order):
         for r in release_at.pop(b, ()):
@@ -420,6 +423,7 @@ def _encode_program(program: Program, projected: dict):
                         release_at.setdefault(max(last.get(v, -1), b) + 1, []).append(base + j)
                 for c, v in it["out"].items():
                     row[C_D + c] = rows_of[v]
+            fpar[k, F_BASE] = EXP_BASE
             fpar[k, F_ATZERO] = float(ins.attr("at_zero", np.inf) if ins.op in (Op.RCP, Op.RSQ, Op.LOG, Op.NRM)
                                       else 0.0)
             k += 1

@@ -233,28 +233,35 @@ def _sel(p, q, w):
     return p if w == 0.0 else v
 
 
+@njit(cache=True, inline="always")
+def _point_index(s, t, wf, hf, w1, h1, of, au, av):
+    # the first data index of the texel at (s, t): an exact integer (the float64 index arithmetic
+    # is exact below 2^53)
+    u = _san(s * wf)
+    v = _san(t * hf)
+    ii = _fidx(np.floor(u), wf, w1, au)
+    jj = _fidx(np.floor(v), hf, h1, av)
+    return np.uint64(of + jj * wf + ii) * np.uint64(4)
+
+
 @njit(cache=True)
-def _point_loop(data, off, w, h, PC, res, m, au, av, idx):
-    # Pass 1 (vectorises): the first data index of every pixel's texel (an exact integer: the
-    # float64 index arithmetic is exact below 2^53). Then one gather pass per channel (simple
-    # loops: ~1.5 ns against ~2.3 ns per sample for one loop storing four rows, measured on the
-    # 2-core machine). Pass 1 reads all of PC before any res row is written, so res may share
-    # rows with PC.
-    wf = float(w)
-    hf = float(h)
-    w1 = float(w - 1)
-    h1 = float(h - 1)
-    of = float(off)
-    for q in range(m):
-        u = _san(PC[0, q] * wf)
-        v = _san(PC[1, q] * hf)
-        ii = _fidx(np.floor(u), wf, w1, au)
-        jj = _fidx(np.floor(v), hf, h1, av)
-        idx[q] = np.uint64(of + jj * wf + ii) * np.uint64(4)
+def _gather4(data, idx, res, m):
+    # one gather pass per channel (simple loops: ~1.5 ns against ~2.3 ns per sample for one loop
+    # storing four rows, measured on the 2-core machine)
     for c in range(4):
         k = np.uint64(c)
         for q in range(m):
             res[c, q] = data[idx[q] + k]
+
+
+@njit(cache=True)
+def _point_loop(data, off, w, h, PC, res, m, au, av, idx):
+    # Pass 1 (vectorises): every pixel's texel index; pass 2: the gathers. Pass 1 reads all of
+    # PC before any res row is written, so res may share rows with PC.
+    wf, hf, w1, h1, of = float(w), float(h), float(w - 1), float(h - 1), float(off)
+    for q in range(m):
+        idx[q] = _point_index(PC[0, q], PC[1, q], wf, hf, w1, h1, of, au, av)
+    _gather4(data, idx, res, m)
 
 
 @njit(cache=True)
@@ -485,23 +492,11 @@ def _point_offset_loop(data, off, w, h, R, ru, rv, ou, ov, res, m, au, av, idx):
     # `_point_loop` on the coordinates (fp32(R[ru] + ou), fp32(R[rv] + ov)): the FP32 add an
     # executor would have written to rows first, done in the index pass. fp32 of an add is the
     # float32 conversion exactly (an x86 add returns a quiet NaN, kept as round_fp32 keeps it).
-    wf = float(w)
-    hf = float(h)
-    w1 = float(w - 1)
-    h1 = float(h - 1)
-    of = float(off)
+    wf, hf, w1, h1, of = float(w), float(h), float(w - 1), float(h - 1), float(off)
     for q in range(m):
-        s = np.float64(np.float32(R[ru, q] + ou))
-        t = np.float64(np.float32(R[rv, q] + ov))
-        u = _san(s * wf)
-        v = _san(t * hf)
-        ii = _fidx(np.floor(u), wf, w1, au)
-        jj = _fidx(np.floor(v), hf, h1, av)
-        idx[q] = np.uint64(of + jj * wf + ii) * np.uint64(4)
-    for c in range(4):
-        k = np.uint64(c)
-        for q in range(m):
-            res[c, q] = data[idx[q] + k]
+        idx[q] = _point_index(np.float64(np.float32(R[ru, q] + ou)), np.float64(np.float32(R[rv, q] + ov)),
+                              wf, hf, w1, h1, of, au, av)
+    _gather4(data, idx, res, m)
 
 
 @njit(cache=True)

@@ -461,3 +461,20 @@ def test_ps14_texcrd_bem_phase(ex):
         return min(max(round(x * 256), -2048), 2047) / F(256)
     want = [float(q(q(a) + b)) for a, b in zip(r1, r3)] + [0.5]
     assert list(got) == want
+
+
+def test_exp_is_c_pow_of_two_in_both_executors():
+    # exp = pow(2, x) as C's pow gives it (the reference's libm call). 4.689671435774587 is a value
+    # where exp2(x) differs from pow(2, x) in the last bit: the numba executor once computed
+    # 2.0 ** x, which LLVM turns into exp2 (found by the long differential run). Exact (shadow)
+    # runs, so no rounding hides the bit; per pixel and uniform (hoisted).
+    from retrogpu.exec import fast, reference
+    xs = [4.689671435774587, 0.1, -3.3, 10.25]
+    want = [math.pow(2.0, x) for x in xs]
+    prog = assign_formats(rg.shader("ps_2_0\ndcl t0\nexp r0.x, t0.x\nexp r0.y, c0.x\nmov r0.zw, c0\nmov oC0, r0\n"), "refrast")
+    attrs = {Reg(File.TEXCOORD, 0): np.array([[x, 0.0, 0.0, 1.0] for x in xs])}
+    for run in (fast.run, reference.run):
+        got = run(prog, RunInputs(n=4, attributes=attrs, constants=np.array([[xs[0], 0, 0, 0]])), exact=True)
+        out = got.outputs[0]
+        assert [np.float64(v).view(np.int64) for v in out[:, 0]] == [np.float64(v).view(np.int64) for v in want]
+        assert np.float64(out[0, 1]).view(np.int64) == np.float64(want[0]).view(np.int64)
