@@ -585,7 +585,7 @@ def _texels_kept(tex, state, fmt) -> bool:
     key = (id(data), fmt.name)
     got = _KEPT.get(key)
     if got is None or got[0] is not data:
-        if len(_KEPT) >= 32:
+        if len(_KEPT) >= 8:            # it holds the packed arrays: keep few
             _KEPT.clear()
         got = (data, _representable(fmt, data))
         _KEPT[key] = got
