@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..formats.kernels import is_fp32_row, quantize_inplace, round_fp32
+from ..formats.kernels import is_fp32_row, quantize_inplace, round_fp32, round_fp32_arith
 from ..ir.ops import Op, SrcMod
 from ..texture.fast import _face_coords, sample_offset_into, sample_tile_into
 from .fast import (C_BIAS, C_CBLOCK, C_OFS, C_D, C_FMT, C_FUSE, C_HOIST, C_KILL, C_MASK, C_NOQ, C_NSRC, C_OP, C_PROJ,
@@ -198,13 +198,6 @@ def _per_channel(op, zm, R, d, a, b, e, m):
 
 
 @njit(cache=True)
-def _c32(v):
-    # FP32 rounding of an arithmetic result: the float32 conversion. Exact: a NaN an x86 add or
-    # multiply returns is quiet, and for quiet NaNs the conversion keeps `round_fp32`'s payload.
-    return np.float64(np.float32(v))
-
-
-@njit(cache=True)
 def _per_channel_fp32(op, zm, R, d, a, b, e, m):
     """MOV, ADD, SUB, MUL, MAD with the FP32 destination rounding in the same loop (one pass
     instead of two; `retrogpu.exec.fast` marks them ``C_FUSE``)."""
@@ -213,24 +206,24 @@ def _per_channel_fp32(op, zm, R, d, a, b, e, m):
             R[d, t] = round_fp32(R[a, t])
     elif op == ADD:
         for t in range(m):
-            R[d, t] = _c32(R[a, t] + R[b, t])
+            R[d, t] = round_fp32_arith(R[a, t] + R[b, t])
     elif op == SUB:
         for t in range(m):
-            R[d, t] = _c32(R[a, t] - R[b, t])
+            R[d, t] = round_fp32_arith(R[a, t] - R[b, t])
     elif op == MUL:
         if zm:
             for t in range(m):
-                R[d, t] = _c32(_zprod(R[a, t], R[b, t]))
+                R[d, t] = round_fp32_arith(_zprod(R[a, t], R[b, t]))
         else:
             for t in range(m):
-                R[d, t] = _c32(R[a, t] * R[b, t])
+                R[d, t] = round_fp32_arith(R[a, t] * R[b, t])
     else:  # MAD
         if zm:
             for t in range(m):
-                R[d, t] = _c32(_zprod(R[a, t], R[b, t]) + R[e, t])
+                R[d, t] = round_fp32_arith(_zprod(R[a, t], R[b, t]) + R[e, t])
         else:
             for t in range(m):
-                R[d, t] = _c32(R[a, t] * R[b, t] + R[e, t])
+                R[d, t] = round_fp32_arith(R[a, t] * R[b, t] + R[e, t])
 
 
 @njit(cache=True)
@@ -239,24 +232,24 @@ def _per_channel_fp32_u(op, zm, R, d, a, bv, e, m):
     ``bv`` instead of a row (one load stream less)."""
     if op == ADD:
         for t in range(m):
-            R[d, t] = _c32(R[a, t] + bv)
+            R[d, t] = round_fp32_arith(R[a, t] + bv)
     elif op == SUB:
         for t in range(m):
-            R[d, t] = _c32(R[a, t] - bv)
+            R[d, t] = round_fp32_arith(R[a, t] - bv)
     elif op == MUL:
         if zm:
             for t in range(m):
-                R[d, t] = _c32(_zprod(R[a, t], bv))
+                R[d, t] = round_fp32_arith(_zprod(R[a, t], bv))
         else:
             for t in range(m):
-                R[d, t] = _c32(R[a, t] * bv)
+                R[d, t] = round_fp32_arith(R[a, t] * bv)
     else:  # MAD
         if zm:
             for t in range(m):
-                R[d, t] = _c32(_zprod(R[a, t], bv) + R[e, t])
+                R[d, t] = round_fp32_arith(_zprod(R[a, t], bv) + R[e, t])
         else:
             for t in range(m):
-                R[d, t] = _c32(R[a, t] * bv + R[e, t])
+                R[d, t] = round_fp32_arith(R[a, t] * bv + R[e, t])
 
 
 @njit(cache=True)
@@ -440,8 +433,8 @@ def _texld(code, i, R, m, exact, tdata, tmeta, toff, moff, srow, tsize, lod, zlo
         for t in range(m):
             x = R[ru, t] + ou
             y = R[rv, t] + ov
-            R[SCRATCH, t] = x if exact else _c32(x)
-            R[SCRATCH + 1, t] = y if exact else _c32(y)
+            R[SCRATCH, t] = x if exact else round_fp32_arith(x)
+            R[SCRATCH + 1, t] = y if exact else round_fp32_arith(y)
         cb = SCRATCH
     elif cb < 0:
         # modified, scattered or projected coordinates: assembled in scratch rows 0..3

@@ -36,8 +36,8 @@ from .base import (KIND_FIXED, ROW_DENORMALS, ROW_EMAX, ROW_EMIN, ROW_HI, ROW_KI
                    ROW_TIE_WINDOW)
 
 
-__all__ = ["ROW_LEN", "quantize_scalar", "quantize_inplace", "round_fp32", "is_fp32_row", "quantize_array", "encode_array", "decode_array",
-           "q16", "q16_array"]
+__all__ = ["ROW_LEN", "quantize_scalar", "quantize_inplace", "round_fp32", "round_fp32_arith", "is_fp32_row",
+           "quantize_array", "encode_array", "decode_array", "q16", "q16_array"]
 
 # Range constants of the exact product (see `retrogpu.formats.fixed`, which forms it with
 # Dekker's split; the kernels use an FMA, the same exact pair).
@@ -371,6 +371,14 @@ def round_fp32(x):
     nanb = u & ~_F32_DROPPED
     nanb = nanb | (_F32_DROPPED + 1 if (nanb & _F64_MAN) == 0 else np.int64(0))
     return _bits_f64(nanb if (u & _F64_ABS) > _F64_EXP_ALL else r)
+
+
+@njit(cache=True)
+def round_fp32_arith(x):
+    """`round_fp32` of a value that is not a signalling NaN, e.g. the result of an add or a
+    multiply (x86 arithmetic returns quiet NaNs): the float32 conversion alone, whose payload
+    for a quiet NaN is `round_fp32`'s. Cheaper inside loops."""
+    return np.float64(np.float32(x))
 
 
 @njit(cache=True)

@@ -27,10 +27,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..formats.kernels import round_fp32_arith
 from ..formats.texel import COORD_LIMIT
 from .sampler import ROW
 
 from .. import _jitcache
+from ..formats import kernels as _kernels
 from ..formats import texel as _texel
 from . import sampler as _sampler
 
@@ -490,11 +492,10 @@ def sample_tile(data, meta, row, PC, lod, res, m):
 @njit(cache=True)
 def _point_offset_loop(data, off, w, h, R, ru, rv, ou, ov, res, m, au, av, idx):
     # `_point_loop` on the coordinates (fp32(R[ru] + ou), fp32(R[rv] + ov)): the FP32 add an
-    # executor would have written to rows first, done in the index pass. fp32 of an add is the
-    # float32 conversion exactly (an x86 add returns a quiet NaN, kept as round_fp32 keeps it).
+    # executor would have written to rows first, done in the index pass.
     wf, hf, w1, h1, of = float(w), float(h), float(w - 1), float(h - 1), float(off)
     for q in range(m):
-        idx[q] = _point_index(np.float64(np.float32(R[ru, q] + ou)), np.float64(np.float32(R[rv, q] + ov)),
+        idx[q] = _point_index(round_fp32_arith(R[ru, q] + ou), round_fp32_arith(R[rv, q] + ov),
                               wf, hf, w1, h1, of, au, av)
     _gather4(data, idx, res, m)
 
@@ -539,4 +540,5 @@ def project_inplace(coords, q, out):
             out[p, k] = coords[p, k] / q[p]
 
 
-_jitcache.guard(__file__, [_texel.__file__, _sampler.__file__], globals())
+_jitcache.guard(__file__, [_texel.__file__, _sampler.__file__, _kernels.__file__, _kernels._base.__file__],
+                globals())

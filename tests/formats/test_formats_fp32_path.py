@@ -46,3 +46,19 @@ def test_fp32_rounding_is_the_float32_value_set():
     with np.errstate(over="ignore"):
         want = x.astype(np.float32).astype(np.float64)
     assert np.array_equal(_bits(buf), _bits(want))
+
+
+def test_the_arithmetic_rounding_equals_round_fp32_on_arithmetic_results():
+    # round_fp32_arith is the bare float32 conversion: equal to round_fp32 on every value that
+    # is not a signalling NaN, which covers whatever an add or multiply returns (quiet NaNs)
+    x = _values()
+    quiet = ~np.isnan(x) | ((x.view(np.int64) >> 51) & 1).astype(bool)
+    with np.errstate(invalid="ignore"):
+        nans = np.array([np.inf - np.inf, np.inf * 0.0, x[~quiet][0] + 1.0, -x[~quiet][1] * 2.0])
+    y = np.concatenate([x[quiet], nans])
+    got = np.array([kernels.round_fp32_arith(v) for v in y[::50]])
+    want = np.array([kernels.round_fp32(v) for v in y[::50]])
+    assert np.array_equal(_bits(got), _bits(want))
+    # and the two differ where they may: a signalling NaN keeps its quiet bit clear in round_fp32
+    s = x[~quiet][0]
+    assert _bits(kernels.round_fp32(s)) != _bits(kernels.round_fp32_arith(s))
