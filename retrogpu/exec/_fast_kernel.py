@@ -24,9 +24,9 @@ from numba import njit, prange
 from ..formats.kernels import is_fp32_row, quantize_inplace, round_fp32, round_fp32_arith
 from ..ir.ops import Op, SrcMod
 from ..texture.fast import _face_coords, sample_offset_into, sample_tile_into
-from .fast import (C_BIAS, C_CBLOCK, C_OFS, C_D, C_FMT, C_FUSE, C_HOIST, C_KILL, C_MASK, C_NOQ, C_NSRC, C_OP, C_PROJ,
+from .fast import (C_BIAS, C_CBLOCK, C_OFS, C_SHU, C_SHV, C_D, C_FMT, C_FUSE, C_HOIST, C_KILL, C_MASK, C_NOQ, C_NSRC, C_OP, C_PROJ,
                    C_SAT, C_SCALAR, C_SHIFT, C_SMP, C_SRC, C_ZMUL, F_ATZERO, F_BASE, F_BIAS, F_SCALE, MODCODE,
-                   OPCODE, S_FETCH, S_UNI, SCRATCH, SRC_W, ZERO_ROW)
+                   OPCODE, S_FETCH, S_UNI, SCRATCH, SHARE_U, SHARE_V, SRC_W, ZERO_ROW)
 from .. import _jitcache
 from ..formats import kernels as _kernels
 from ..texture import fast as _texfast
@@ -414,6 +414,40 @@ def _quad_lod(PC, lod, m, w, h, cube):
             lod[q0 + j] = lv
 
 
+@njit(cache=True, inline="always")
+def _texld_offset(code, i, R, m, tdata, tmeta, toff, moff, srow, idx, shk):
+    """An offset TEXLD (``C_OFS``) in one pass when the sampler is a plain point one
+    (`sample_offset_into`); False, touching nothing, if not. Inlined: a call's array arguments
+    cost reference counting per call."""
+    s = code[i, C_SMP]
+    ru = code[i, C_SRC]
+    rv = code[i, C_SRC + 1]
+    ou = R[code[i, C_SRC + SRC_W], 0]
+    ov = R[code[i, C_SRC + SRC_W + 1], 0]
+    # the index parts rows SHARE_U, SHARE_V hold this tile, by key (sampler, coordinate value,
+    # offset) in shk[0:3] and shk[3:6]: reused on a match (equal offsets, +-0 alike: they give
+    # the same texel), else computed and kept when code marks the part as shared
+    ku = code[i, C_SHU]
+    kv = code[i, C_SHV]
+    mu = 0 if ku == 0 else (2 if shk[0] == s and shk[1] == ku and shk[2] == ou else 1)
+    mv = 0 if kv == 0 else (2 if shk[3] == s and shk[4] == kv and shk[5] == ov else 1)
+    if not sample_offset_into(tdata[toff[s]:toff[s + 1]], tmeta[moff[s]:moff[s + 1]], srow[s], R, ru, rv, ou, ov,
+                              code[i, C_D], m, idx, mu, mv, SHARE_U, SHARE_V):
+        return False
+    if mu == 1:
+        shk[0], shk[1], shk[2] = s, ku, ou
+    if mv == 1:
+        shk[3], shk[4], shk[5] = s, kv, ov
+    return True
+
+
+@njit(cache=True, inline="always")
+def _dst_noop(code, fpar, i, exact):
+    # True when `_dst` would change nothing: no bias, shift or saturate, and no rounding
+    return (fpar[i, F_BIAS] == 0.0 and code[i, C_SHIFT] == 0 and code[i, C_SAT] == 0
+            and (exact or code[i, C_NOQ] != 0))
+
+
 @njit(cache=True)
 def _texld(code, i, R, m, exact, tdata, tmeta, toff, moff, srow, tsize, lod, zlod, idx):
     s = code[i, C_SMP]
@@ -421,15 +455,12 @@ def _texld(code, i, R, m, exact, tdata, tmeta, toff, moff, srow, tsize, lod, zlo
     cb = code[i, C_CBLOCK]
     rb = code[i, C_D]
     if code[i, C_OFS] != 0:
-        # s, t = fp32(slot 0 + slot 1): an absorbed FP32 add of uniform offsets
-        data = tdata[toff[s]:toff[s + 1]]
-        meta = tmeta[moff[s]:moff[s + 1]]
+        # s, t = fp32(slot 0 + slot 1): an absorbed FP32 add of uniform offsets, in scratch rows
+        # (the one-pass sampler did not take it: see _texld_offset)
         ru = code[i, C_SRC]
         rv = code[i, C_SRC + 1]
         ou = R[code[i, C_SRC + SRC_W], 0]
         ov = R[code[i, C_SRC + SRC_W + 1], 0]
-        if not exact and sample_offset_into(data, meta, srow[s], R, ru, rv, ou, ov, R[rb:rb + 4], m, idx):
-            return
         for t in range(m):
             x = R[ru, t] + ou
             y = R[rv, t] + ov
@@ -510,6 +541,7 @@ def _chunk(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, 
     zlod = np.zeros(tile)
     idx = np.empty(tile, dtype=np.uint64)
     live = np.ones(tile, dtype=np.uint8)
+    shk = np.empty(6)             # keys of the shared index parts (see _texld)
     ni = code.shape[0]
     for k in range(crow.shape[0]):
         for c in range(4):
@@ -544,40 +576,45 @@ def _chunk(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, 
     for ti in range(t0, t1):
         p0 = ti * tile
         m = min(tile, n - p0)
+        # tile views: indices from zero, which numba needs no wraparound check for (the loops vectorize)
         for k in range(arow.shape[0]):
+            a = attrs[k, p0:p0 + m]
             for c in range(4):
                 r = arow[k, c]
                 if r >= 0:
+                    x = R[r]
                     for t in range(m):
-                        R[r, t] = attrs[k, p0 + t, c]
-        for t in range(m):
-            live[t] = 1
+                        x[t] = a[t, c]
+        live[:m] = 1
+        shk[0] = -1.0
+        shk[3] = -1.0
         for i in range(ni):
             if code[i, C_HOIST] != 0:
                 continue
             # only TEXLD takes the texture arrays (each array argument costs refcounting per call)
             op = code[i, C_OP]
             if op == TEXLD:
-                _texld(code, i, R, m, exact, tdata, tmeta, toff, moff, srow, tsize, lod, zlod, idx)
-                _dst(code, fpar, rows, i, R, m, exact)
+                if exact or code[i, C_OFS] == 0 or not _texld_offset(code, i, R, m, tdata, tmeta, toff, moff, srow,
+                                                                      idx, shk):
+                    _texld(code, i, R, m, exact, tdata, tmeta, toff, moff, srow, tsize, lod, zlod, idx)
+                if not _dst_noop(code, fpar, i, exact):
+                    _dst(code, fpar, rows, i, R, m, exact)
             else:
                 fused = not exact and code[i, C_FUSE] != 0
                 _alu(code, fpar, i, R, m, live, fused)
                 if op != TEXKILL and not fused:
                     _dst(code, fpar, rows, i, R, m, exact)
         for o in range(orow.shape[0]):
-            r0, r1, r2, r3 = orow[o, 0], orow[o, 1], orow[o, 2], orow[o, 3]
+            ot = out[o, p0:p0 + m]
+            x0, x1, x2, x3 = R[orow[o, 0]], R[orow[o, 1]], R[orow[o, 2]], R[orow[o, 3]]
             for t in range(m):
-                out[o, p0 + t, 0] = R[r0, t]
-                out[o, p0 + t, 1] = R[r1, t]
-                out[o, p0 + t, 2] = R[r2, t]
-                out[o, p0 + t, 3] = R[r3, t]
-        for t in range(m):
-            alive[p0 + t] = live[t]
+                ot[t, 0] = x0[t]
+                ot[t, 1] = x1[t]
+                ot[t, 2] = x2[t]
+                ot[t, 3] = x3[t]
+        alive[p0:p0 + m] = live[:m]
         if drow >= 0:
-            x = R[drow]
-            for t in range(m):
-                depth[p0 + t] = x[t]
+            depth[p0:p0 + m] = R[drow, :m]
 
 
 @njit(cache=True, parallel=True)

@@ -58,14 +58,17 @@ _PASS = {Op.SINCOS: {0, 1}, Op.CRS: {0, 1, 2}}
 _SCALAR = frozenset((Op.DP2ADD, Op.DP3, Op.DP4, Op.RCP, Op.RSQ, Op.LOG, Op.EXP, Op.POW))
 
 # Fixed rows: the zero row, then scratch: 4 channels for each of 3 fetched sources (the TEXLD
-# coordinate copy is source 0's four rows).
+# coordinate copy is source 0's four rows), then the two parts of a point texel index that
+# offset TEXLDs share (column, row; see `_share_parts`).
 ZERO_ROW = 0
 SCRATCH = 1
-N_FIXED = SCRATCH + 12
+SHARE_U = SCRATCH + 12
+SHARE_V = SHARE_U + 1
+N_FIXED = SHARE_V + 1
 
 # code[] columns
 C_OP, C_MASK, C_SHIFT, C_SAT, C_FMT, C_NSRC, C_SMP, C_PROJ, C_BIAS, C_ZMUL, C_KILL, C_NOQ, C_FUSE, C_HOIST, \
-    C_SCALAR, C_CBLOCK, C_OFS, C_D = range(18)
+    C_SCALAR, C_CBLOCK, C_OFS, C_SHU, C_SHV, C_D = range(20)
 C_SRC = C_D + 4           # per source: 4 rows (channels after the swizzle), nmods, 4 mods, fetch, uniform
 SRC_W = 11
 S_FETCH, S_UNI = 9, 10
@@ -344,6 +347,7 @@ def _encode_program(program: Program, projected: dict):
                 crow[u_index[reg], c] = r
     release_at: dict = {}
     texlds: list = []             # (code row, sampler, format): TEXLDs whose rounding may be a no-op
+    offset_texlds: list = []      # (code row, sampler, ((coordinate, offset) value per axis))
     fmts: list = []
     samplers = sorted({it["ins"].attr("sampler", 0) for it in info if it["live"] and it["ins"].op is Op.TEXLD})
     smp_index = {s: k for k, s in enumerate(samplers)}
@@ -397,6 +401,9 @@ def _encode_program(program: Program, projected: dict):
                     row[C_OFS] = 1
                     row[C_CBLOCK] = -1
                     row[C_SRC + S_FETCH] = 0
+                    offset_texlds.append((k, smp, tuple((it["srcvals"][0][a], _uniform_key(values, u_index,
+                                                                                           it["srcvals"][1][a]))
+                                                        for a in (0, 1))))
             row[C_ZMUL] = int(bool(ins.attr("zmul", False)))
             if ins.op is Op.TEXKILL:
                 row[C_KILL] = sum(1 << _IDX[c] for c in ins.attr("comps", "xyz"))
@@ -435,7 +442,47 @@ def _encode_program(program: Program, projected: dict):
     # rows for R[base:base + 4] coordinate blocks near the top
     n_rows = alloc.top + 3
     return dict(attr_regs=attr_regs, uni_regs=uni_regs, samplers=samplers, code=code[:k], fpar=fpar[:k],
-                rows=rows, crow=crow, arow=arow, orow=orow, drow=drow, n_rows=n_rows, texlds=texlds)
+                rows=rows, crow=crow, arow=arow, orow=orow, drow=drow, n_rows=n_rows, texlds=texlds,
+                offset_texlds=offset_texlds)
+
+
+def _uniform_key(values, u_index, v):
+    """How a uniform value is made, for `_share_parts`: ((row, channel) in `encode`'s ``uni``
+    table, the formats of the plain movs it went through), or None when that is not a const
+    through plain movs. Equal keys with equal table entries mean equal values."""
+    fmts = []
+    while values[v][0] == "result":
+        it = values[v][3]
+        ins = it["ins"]
+        d = ins.dst
+        if ins.op is not Op.MOV or ins.srcs[0].mods or d.bias or d.shift or d.sat:
+            return None
+        c = next(c for c, w in it["out"].items() if w == v)
+        fmts.append(d.fmt)
+        v = it["srcvals"][0][c]
+    kind, key, _, _ = values[v]
+    if kind != "const":
+        return None
+    reg, c = key
+    return (u_index[reg], c), tuple(fmts)
+
+
+def _share_parts(offset_texlds, uni) -> list:
+    """(code row, column, value) settings of ``C_SHU``/``C_SHV``: the offset TEXLDs that share a
+    part of the point texel index with another one (same sampler, same coordinate value, equal
+    offset on that axis: a blur's taps share the row part), marked with the coordinate's value
+    id. The kernel keeps the part of the first and reuses it, checking the key again itself."""
+    groups: dict = {}
+    for k, smp, axes in offset_texlds:
+        for a, (coord, how) in enumerate(axes):
+            if how is None:
+                continue
+            off = float(uni[how[0]])
+            if off != off:
+                continue                    # a NaN offset equals nothing
+            groups.setdefault((a, smp, coord, how[1], off + 0.0), []).append(k)   # -0 + 0 = +0: one key
+    return [(k, C_SHU if a == 0 else C_SHV, coord) for (a, _, coord, _, _), ks in groups.items() if len(ks) > 1
+            for k in ks]
 
 
 def encode(program: Program, inputs: RunInputs):
@@ -504,9 +551,12 @@ def encode(program: Program, inputs: RunInputs):
     srow = np.array(srows, dtype=np.float64) if srows else np.zeros((1, 12))
     code = pe["code"]
     skip = [k for k, smp, fmt in pe["texlds"] if _texels_kept(texture_for(inputs, smp), sampler_for(inputs, smp), fmt)]
-    if skip:
+    share = _share_parts(pe["offset_texlds"], uni)
+    if skip or share:
         code = code.copy()
         code[skip, C_NOQ] = 1
+        for k, col, coord in share:
+            code[k, col] = coord
     return dict(code=code, fpar=pe["fpar"], rows=pe["rows"], attrs=attrs, uni=uni, crow=pe["crow"],
                 arow=pe["arow"], orow=pe["orow"], drow=pe["drow"], n_rows=pe["n_rows"],
                 tdata=tdata, tmeta=tmeta, toff=toff, moff=moff, srow=srow, tsize=tsize)

@@ -236,24 +236,32 @@ def _sel(p, q, w):
 
 
 @njit(cache=True, inline="always")
+def _col_part(s, wf, w1, au):
+    # the texel column of coordinate s, an integer-valued float
+    return _fidx(np.floor(_san(s * wf)), wf, w1, au)
+
+
+@njit(cache=True, inline="always")
+def _row_part(t, hf, h1, wf, of, av):
+    # the first texel index of the row of coordinate t, an integer-valued float
+    return of + _fidx(np.floor(_san(t * hf)), hf, h1, av) * wf
+
+
+@njit(cache=True, inline="always")
 def _point_index(s, t, wf, hf, w1, h1, of, au, av):
     # the first data index of the texel at (s, t): an exact integer (the float64 index arithmetic
-    # is exact below 2^53)
-    u = _san(s * wf)
-    v = _san(t * hf)
-    ii = _fidx(np.floor(u), wf, w1, au)
-    jj = _fidx(np.floor(v), hf, h1, av)
-    return np.uint64(of + jj * wf + ii) * np.uint64(4)
+    # is exact below 2^53, so how the parts are summed cannot change it)
+    return np.uint64(_row_part(t, hf, h1, wf, of, av) + _col_part(s, wf, w1, au)) * np.uint64(4)
 
 
-@njit(cache=True)
-def _gather4(data, idx, res, m):
-    # one gather pass per channel (simple loops: ~1.5 ns against ~2.3 ns per sample for one loop
-    # storing four rows, measured on the 2-core machine)
+@njit(cache=True, inline="always")
+def _gather4(data, idx, res, r0, m):
+    # res[r0 + c, q] = data[idx[q] + c]: one gather pass per channel (simple loops: ~1.5 ns
+    # against ~2.3 ns per sample for one loop storing four rows, measured on the 2-core machine)
     for c in range(4):
         k = np.uint64(c)
         for q in range(m):
-            res[c, q] = data[idx[q] + k]
+            res[r0 + c, q] = data[idx[q] + k]
 
 
 @njit(cache=True)
@@ -263,7 +271,7 @@ def _point_loop(data, off, w, h, PC, res, m, au, av, idx):
     wf, hf, w1, h1, of = float(w), float(h), float(w - 1), float(h - 1), float(off)
     for q in range(m):
         idx[q] = _point_index(PC[0, q], PC[1, q], wf, hf, w1, h1, of, au, av)
-    _gather4(data, idx, res, m)
+    _gather4(data, idx, res, 0, m)
 
 
 @njit(cache=True)
@@ -489,33 +497,55 @@ def sample_tile(data, meta, row, PC, lod, res, m):
     _run(data, meta, _state(meta, row), PC, lod, res, m, 3, np.empty(m, dtype=np.uint64))
 
 
-@njit(cache=True)
-def _point_offset_loop(data, off, w, h, R, ru, rv, ou, ov, res, m, au, av, idx):
-    # `_point_loop` on the coordinates (fp32(R[ru] + ou), fp32(R[rv] + ov)): the FP32 add an
-    # executor would have written to rows first, done in the index pass.
+@njit(cache=True, inline="always")
+def _point_offset_loop(data, off, w, h, R, ru, rv, ou, ov, rb, m, au, av, idx, mu, mv, pu, pv):
+    # `_point_loop` on the coordinates (fp32(R[ru] + ou), fp32(R[rv] + ov)) into rows rb..rb+3:
+    # the FP32 add an executor would have written to rows first, done in the index pass. mu, mv:
+    # 0 compute the column (row) part, 1 also keep it in row pu (pv), 2 take it from there, kept
+    # by an earlier call with the same coordinates (a separable filter's taps share one part).
+    # Perf: rows by index and inlined, as array arguments cost reference counting per call
+    # (this call took ~250 ns a tile with views, ~60 ns so; measured on the 2-core machine).
     wf, hf, w1, h1, of = float(w), float(h), float(w - 1), float(h - 1), float(off)
-    for q in range(m):
-        idx[q] = _point_index(round_fp32_arith(R[ru, q] + ou), round_fp32_arith(R[rv, q] + ov),
-                              wf, hf, w1, h1, of, au, av)
-    _gather4(data, idx, res, m)
+    four = np.uint64(4)
+    if mv == 1:
+        for q in range(m):
+            R[pv, q] = _row_part(round_fp32_arith(R[rv, q] + ov), hf, h1, wf, of, av)
+    if mu == 1:
+        for q in range(m):
+            R[pu, q] = _col_part(round_fp32_arith(R[ru, q] + ou), wf, w1, au)
+    if mu == 0 and mv == 0:
+        for q in range(m):
+            idx[q] = _point_index(round_fp32_arith(R[ru, q] + ou), round_fp32_arith(R[rv, q] + ov),
+                                  wf, hf, w1, h1, of, au, av)
+    elif mu == 0:
+        for q in range(m):
+            idx[q] = np.uint64(R[pv, q] + _col_part(round_fp32_arith(R[ru, q] + ou), wf, w1, au)) * four
+    elif mv == 0:
+        for q in range(m):
+            idx[q] = np.uint64(_row_part(round_fp32_arith(R[rv, q] + ov), hf, h1, wf, of, av) + R[pu, q]) * four
+    else:
+        for q in range(m):
+            idx[q] = np.uint64(R[pv, q] + R[pu, q]) * four
+    _gather4(data, idx, R, rb, m)
 
 
 @njit(cache=True)
-def sample_offset_into(data, meta, row, R, ru, rv, ou, ov, res, m, idx):
-    """Point-sample pixels 0..m-1 at (fp32(R[ru, q] + ou), fp32(R[rv, q] + ov)) into res[0..3]
-    (``res`` rows must not be rows ``ru``, ``rv``; ``idx`` (>= m,) uint64 scratch): an FP32
-    coordinate add and a 2D TEXLD in one pass, the same bits as the two. Returns False, touching
-    nothing, unless the texture and sampler take the 2D one-level point clamp/clamp or wrap/wrap
-    loop (`_plan`)."""
+def sample_offset_into(data, meta, row, R, ru, rv, ou, ov, rb, m, idx, mu, mv, pu, pv):
+    """Point-sample pixels 0..m-1 at (fp32(R[ru, q] + ou), fp32(R[rv, q] + ov)) into rows
+    R[rb..rb+3] (not rows ``ru``, ``rv``; ``idx`` (>= m,) uint64 scratch): an FP32 coordinate
+    add and a 2D TEXLD in one pass, the same bits as the two. ``mu``, ``mv``, rows ``pu``, ``pv``:
+    the column and row parts of the texel index, kept (1) or reused (2) across calls (see
+    `_point_offset_loop`; 0: neither). Returns False, touching nothing, unless the texture and
+    sampler take the 2D one-level point clamp/clamp or wrap/wrap loop (`_plan`)."""
     st = _state(meta, row)
     k = _plan(meta, st)
     if k != PLAN_POINT_CC and k != PLAN_POINT_WW:
         return False
     off, w, h = meta[4], meta[5], meta[6]
     if k == PLAN_POINT_CC:
-        _point_offset_loop(data, off, w, h, R, ru, rv, ou, ov, res, m, _CLAMP, _CLAMP, idx)
+        _point_offset_loop(data, off, w, h, R, ru, rv, ou, ov, rb, m, _CLAMP, _CLAMP, idx, mu, mv, pu, pv)
     else:
-        _point_offset_loop(data, off, w, h, R, ru, rv, ou, ov, res, m, _WRAP, _WRAP, idx)
+        _point_offset_loop(data, off, w, h, R, ru, rv, ou, ov, rb, m, _WRAP, _WRAP, idx, mu, mv, pu, pv)
     return True
 
 
