@@ -24,9 +24,9 @@ from numba import njit, prange
 from ..formats.kernels import is_fp32_row, quantize_inplace, round_fp32, round_fp32_arith
 from ..ir.ops import Op, SrcMod
 from ..texture.fast import _face_coords, sample_offset_into, sample_tile_into
-from .fast import (C_BIAS, C_CBLOCK, C_OFS, C_SHU, C_SHV, C_D, C_FMT, C_FUSE, C_HOIST, C_KILL, C_MASK, C_NOQ, C_NSRC, C_OP, C_PROJ,
-                   C_SAT, C_SCALAR, C_SHIFT, C_SMP, C_SRC, C_ZMUL, F_ATZERO, F_BASE, F_BIAS, F_SCALE, MODCODE,
-                   OPCODE, S_FETCH, S_UNI, SCRATCH, SHARE_U, SHARE_V, SRC_W, ZERO_ROW)
+from .fast import (C_BIAS, C_CBLOCK, C_OFS, C_SHU, C_SHV, C_D, C_FMT, C_FUSE, C_HOIST, C_KILL, C_MASK, C_NOQ,
+                   C_NSRC, C_OP, C_PROJ, C_SAT, C_SCALAR, C_SHIFT, C_SMP, C_SRC, C_ZMUL, F_ATZERO, F_BASE, F_BIAS,
+                   F_SCALE, MODCODE, OPCODE, S_FETCH, S_UNI, SCRATCH, SHARE_U, SHARE_V, SRC_W, ZERO_ROW)
 from .. import _jitcache
 from ..formats import kernels as _kernels
 from ..texture import fast as _texfast
@@ -541,7 +541,7 @@ def _chunk(code, fpar, rows, attrs, uni, crow, arow, orow, drow, n_rows, tdata, 
     zlod = np.zeros(tile)
     idx = np.empty(tile, dtype=np.uint64)
     live = np.ones(tile, dtype=np.uint8)
-    shk = np.empty(6)             # keys of the shared index parts (see _texld)
+    shk = np.empty(6)             # keys of the shared index parts (see _texld_offset)
     ni = code.shape[0]
     for k in range(crow.shape[0]):
         for c in range(4):

@@ -107,9 +107,11 @@ def test_shared_index_parts_match_the_reference(taps, offs, filt, address, seed)
     # two groups of equal offsets on one coordinate and sampler, interleaved
     ([(0, 0)] * 6, [(0.0, 0.0), (0.125, 0.125), (-0.25, -0.0), (0.125, 0.125), (1 / 3, 0.0)] + [(0.0, 0.0)] * 3),
     # equal offsets on one coordinate, two samplers (textures of different shapes)
-    ([(0, 0), (0, 1), (0, 0), (0, 1), (0, 0)], [(0.125, 0.0), (-0.25, 0.0), (1 / 3, -0.0), (0.0, 0.0)] + [(0.0, 0.0)] * 4),
+    ([(0, 0), (0, 1), (0, 0), (0, 1), (0, 0)],
+     [(0.125, 0.0), (-0.25, 0.0), (1 / 3, -0.0), (0.0, 0.0)] + [(0.0, 0.0)] * 4),
     # equal offsets on one sampler, two coordinates
-    ([(0, 0), (1, 0), (0, 0), (1, 0), (0, 0)], [(0.0, 0.125), (0.0, 0.125), (-0.0, 0.125), (0.0, 0.125)] + [(0.0, 0.0)] * 4),
+    ([(0, 0), (1, 0), (0, 0), (1, 0), (0, 0)],
+     [(0.0, 0.125), (0.0, 0.125), (-0.0, 0.125), (0.0, 0.125)] + [(0.0, 0.0)] * 4),
 ])
 def test_shared_index_parts_keep_their_keys_apart(taps, offs):
     _check_shared(taps, offs, "point", "clamp", 7)
